@@ -1,0 +1,30 @@
+# dsp/: the pure estimator core. No OS, HAL or I/O headers; no heap, exceptions or RTTI.
+# The same sources build for the host and for the Cortex-M4.
+add_library(bodyschema_dsp STATIC
+  src/status.cpp
+  src/sample_history.cpp
+  src/lag_kernels.cpp
+  src/lag_covariance.cpp
+  src/cross_correlation.cpp
+  src/incremental_map.cpp
+  src/power_iteration_mds.cpp
+  src/clustering.cpp
+  src/body_schema_estimator.cpp
+)
+add_library(bodyschema::dsp ALIAS bodyschema_dsp)
+target_include_directories(bodyschema_dsp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(bodyschema_dsp PUBLIC cxx_std_20)
+target_compile_options(bodyschema_dsp PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS}
+  # The hot loops are written to vectorise; -O2 alone uses only the very-cheap model.
+  $<$<NOT:$<CONFIG:Debug>>:-O3>)
+
+# Error metrics (eq. 11 and Procrustes): pure and allocation-free too, but only tools
+# and tests need them, so the firmware image does not link them.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/metrics.cpp)
+  add_library(bodyschema_metrics STATIC src/metrics.cpp)
+  add_library(bodyschema::metrics ALIAS bodyschema_metrics)
+  target_include_directories(bodyschema_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(bodyschema_metrics PUBLIC Eigen3::Eigen)
+  target_compile_definitions(bodyschema_metrics PRIVATE EIGEN_NO_MALLOC)
+  target_compile_options(bodyschema_metrics PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS})
+endif()

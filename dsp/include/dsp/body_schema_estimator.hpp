@@ -1,0 +1,132 @@
+// BodySchemaEstimator: the whole method of Sugiura, Matsubara and Katai behind one
+// push-and-query API. Feed it one frame of ADC codes per sample instant; ask it for
+// the smoothed distance matrix F-hat, the similarity matrix R-hat, the 2D/3D sensor
+// positions and the clusters. It never calls out, allocates, throws or fails per sample.
+//
+//   Similarity Extraction Module (section 2.2)   LagCovariance + correlate(): eqs. 1-6, 8
+//   Incremental Mapping Module (section 2.3)     IncrementalMap (eqs. 7, 9) + MDS
+//   Clustering (section 2.4)                     Clustering (eq. 10)
+//
+// Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
+// "to reduce computational cost"). The pairs are split into K equal slices and slice
+// (u mod K) is evaluated at sample u, so every sample costs the same: the sampling
+// deadline holds on a microcontroller without a burst every K samples. At the end of
+// each round (u mod K == K - 1) MDS and clustering are updated from the current F-hat
+// and R-hat. Outputs describe the reference instant t = u - T (see LagCovariance).
+//
+// Bad input: a frame with the wrong number of codes is counted (frames_rejected) and
+// ignored; codes above full scale are clamped and counted (codes_clamped).
+//
+// Memory: required_bytes(config), caller-owned (StaticBodySchemaEstimator holds it in
+// the type). n = 12, w = 60, T = 90, K = 10: see docs/DESIGN.md for the table.
+// Cost per sample: O(n + pairs x (2T+1)) amortised. Not interrupt-safe: push from
+// one context (e.g. the main loop draining an ADC DMA buffer).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "dsp/arena.hpp"
+#include "dsp/clustering.hpp"
+#include "dsp/cross_correlation.hpp"
+#include "dsp/estimator_config.hpp"
+#include "dsp/incremental_map.hpp"
+#include "dsp/lag_covariance.hpp"
+#include "dsp/power_iteration_mds.hpp"
+#include "dsp/status.hpp"
+
+namespace bodyschema::dsp {
+
+struct EstimatorCounters {
+  std::uint64_t samples = 0;          ///< frames accepted
+  std::uint64_t frames_rejected = 0;  ///< frames with the wrong number of codes
+  std::uint64_t codes_clamped = 0;    ///< codes above full scale, clamped
+  std::uint64_t evaluations = 0;      ///< pair evaluations that updated F-hat and R-hat
+  std::uint64_t skipped_flat = 0;     ///< pair evaluations skipped for a flat window
+  std::uint64_t mds_updates = 0;      ///< MDS + clustering updates
+};
+
+class BodySchemaEstimator {
+ public:
+  [[nodiscard]] static constexpr LagCovarianceConfig covariance_config(const EstimatorConfig& c) {
+    return {c.sensor_count, c.window, c.max_lag, c.every, c.adc_bits};
+  }
+
+  /// Exact arena size for a configuration (valid or not: 0 is never returned).
+  [[nodiscard]] static constexpr std::size_t required_bytes(const EstimatorConfig& c) {
+    return LagCovariance::required_bytes(covariance_config(c)) +
+           arena_bytes<float>(lag_stride(c.max_lag)) +  // R(d) scratch
+           IncrementalMap::required_bytes(c.sensor_count) +
+           PowerIterationMds::required_bytes(c.sensor_count) +
+           Clustering::required_bytes(c.sensor_count);
+  }
+
+  /// Validates `config` and lays out state in `arena` (kArenaAlignment-aligned, at
+  /// least required_bytes(config)). Returns a status naming any problem; on failure
+  /// the estimator stays unusable (push does nothing).
+  Status init(const EstimatorConfig& config, std::span<std::byte> arena);
+
+  /// One sample instant: codes[k] is sensor k's ADC code. O(n) plus one slice of pairs.
+  void push(std::span<const std::uint16_t> codes);
+
+  /// Brings every pair's sums to the current instant (tests; normally lazy).
+  void sync_all() { covariance_.sync_all(); }
+
+  /// Runs MDS on the current F-hat until it converges (tools; bounded by max_iterations).
+  std::size_t solve_positions(std::size_t max_iterations, float tolerance);
+
+  [[nodiscard]] bool initialised() const { return initialised_; }
+  [[nodiscard]] bool ready() const { return covariance_.ready(); }
+  [[nodiscard]] const EstimatorConfig& config() const { return config_; }
+  [[nodiscard]] const EstimatorCounters& counters() const { return counters_; }
+
+  [[nodiscard]] float distance(std::size_t i, std::size_t j) const { return map_.distance(i, j); }
+  [[nodiscard]] float similarity(std::size_t i, std::size_t j) const {
+    return map_.similarity(i, j);
+  }
+  [[nodiscard]] std::span<const float> distances() const { return map_.distances(); }
+  [[nodiscard]] std::span<const float> similarities() const { return map_.similarities(); }
+  [[nodiscard]] std::int16_t last_tdoa(std::size_t i, std::size_t j) const {
+    return map_.last_tdoa(i, j);
+  }
+  /// n x dims, row-major, in lag samples; zeros until the first MDS update.
+  [[nodiscard]] std::span<const float> positions() const { return mds_.positions(); }
+  [[nodiscard]] std::span<const std::uint8_t> labels() const { return clustering_.labels(); }
+  [[nodiscard]] std::size_t cluster_count() const { return clustering_.cluster_count(); }
+
+  [[nodiscard]] const LagCovariance& covariance() const { return covariance_; }
+  [[nodiscard]] const PowerIterationMds& mds() const { return mds_; }
+  /// Evaluates pair (i, j) now (after sync_all()), without touching F-hat (tests, tools).
+  PairEstimate evaluate_now(std::size_t i, std::size_t j, std::span<float> r);
+
+ private:
+  void evaluate_slice(std::size_t phase);
+
+  EstimatorConfig config_{};
+  LagCovariance covariance_;
+  IncrementalMap map_;
+  PowerIterationMds mds_;
+  Clustering clustering_;
+  std::span<float> r_scratch_{};
+  EstimatorCounters counters_{};
+  std::size_t pairs_ = 0;
+  bool initialised_ = false;
+};
+
+/// An estimator that owns its memory, sized at compile time for one configuration;
+/// an invalid configuration does not compile.
+template <EstimatorConfig kConfig>
+class StaticBodySchemaEstimator : public BodySchemaEstimator {
+ public:
+  static_assert(validate(kConfig) == Status::ok, "invalid EstimatorConfig");
+  static constexpr std::size_t kArenaBytes = required_bytes(kConfig);
+
+  Status init() { return BodySchemaEstimator::init(kConfig, storage_); }
+
+ private:
+  alignas(kArenaAlignment) std::array<std::byte, kArenaBytes> storage_{};
+};
+
+}  // namespace bodyschema::dsp

@@ -1,0 +1,67 @@
+// EstimatorConfig: every parameter of the method, with the paper's symbols.
+//
+// Defaults are the paper's Experiment I-a (Table 1): n = 12, w = 60, T = 90,
+// lambda = 0.001, TDOA every K = 10 samples, 12-bit ADC codes.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "dsp/status.hpp"
+
+namespace bodyschema::dsp {
+
+inline constexpr std::size_t kMaxSensors = 64;    ///< n up to 64 (2016 pairs)
+inline constexpr std::size_t kMaxWindow = 4096;   ///< w
+inline constexpr std::size_t kMaxLag = 1024;      ///< T
+inline constexpr std::size_t kMaxDims = 3;
+
+struct EstimatorConfig {
+  std::uint16_t sensor_count = 12;    ///< n
+  std::uint16_t window = 60;          ///< w, samples per correlation window (eq. 2)
+  std::uint16_t max_lag = 90;         ///< T, lags searched in [-T, T] (eq. 3)
+  std::uint8_t adc_bits = 12;         ///< codes are in [0, 2^adc_bits)
+  std::uint16_t every = 10;           ///< K, samples between evaluations of a pair
+  float learning_rate = 0.001f;       ///< lambda (eqs. 7 and 9)
+  float initial_distance = 0.0f;      ///< F-hat(0), in lag samples
+  float initial_similarity = 0.0f;    ///< R-hat(0)
+  float epsilon = 0.1f;               ///< clustering threshold (eq. 10)
+  std::uint8_t dims = 2;              ///< MDS output dimension, 2 or 3
+  std::uint16_t mds_iterations = 4;   ///< power iterations per eigenvector per MDS update
+};
+
+/// Checks a configuration without touching memory. init() calls it first; it is
+/// constexpr so a configuration fixed at compile time is checked by static_assert.
+[[nodiscard]] constexpr Status validate(const EstimatorConfig& c) {
+  if (c.sensor_count < 2) return Status::too_few_sensors;
+  if (c.sensor_count > kMaxSensors) return Status::too_many_sensors;
+  if (c.window < 2) return Status::window_zero;
+  if (c.window > kMaxWindow) return Status::window_too_large;
+  if (c.max_lag < 1) return Status::max_lag_zero;
+  if (c.max_lag > kMaxLag) return Status::max_lag_too_large;
+  if (c.adc_bits < 2 || c.adc_bits > 15) return Status::adc_bits_invalid;
+  // Centred samples reach 2^(bits-1) in magnitude; a window of w products must fit int32.
+  const std::int64_t max_product = std::int64_t{1} << (2U * (c.adc_bits - 1U));
+  if (static_cast<std::int64_t>(c.window) * max_product > std::int64_t{0x7FFFFFFF}) {
+    return Status::sums_would_overflow;
+  }
+  if (c.every < 1) return Status::every_zero;
+  if (!(c.learning_rate > 0.0f && c.learning_rate <= 1.0f)) return Status::learning_rate_invalid;
+  if (c.dims != 2 && c.dims != 3) return Status::dims_invalid;
+  if (c.mds_iterations < 1) return Status::mds_iterations_zero;
+  return Status::ok;
+}
+
+[[nodiscard]] constexpr std::size_t pair_count(std::size_t sensors) {
+  return sensors * (sensors - 1) / 2;
+}
+[[nodiscard]] constexpr std::size_t lag_count(std::size_t max_lag) { return 2 * max_lag + 1; }
+
+/// Samples of history kept per sensor: the widest window reached at the largest lag,
+/// w + 2T, plus the K samples a pair may be behind when it catches up.
+[[nodiscard]] constexpr std::size_t history_length(std::size_t window, std::size_t max_lag,
+                                                   std::size_t every) {
+  return window + 2 * max_lag + every;
+}
+
+}  // namespace bodyschema::dsp

@@ -1,0 +1,57 @@
+// IncrementalMap: the smoothed relative-distance matrix F-hat (eq. 7) and the smoothed
+// similarity matrix R-hat (eq. 9), updated pair by pair as pairs are evaluated.
+//
+//   F-hat_ij <- (1 - lambda) F-hat_ij + lambda |Delta T_ij|     (eq. 7, on magnitudes)
+//   R-hat_ij <- (1 - lambda) R-hat_ij + lambda script-R_ij      (eq. 9)
+//
+// The magnitude is smoothed, not the signed TDOA: the sign flips whenever the motion
+// reverses and a signed average would cancel to zero. F-hat(0) = 0 with a small lambda
+// makes F-hat a scaled running mean of |Delta T| early on, and MDS ignores scale.
+// Both matrices are kept full and symmetric (zero diagonal) so MDS reads them directly.
+//
+// Memory: 2 n^2 floats plus n^2 int16 (last raw TDOA). Cost: O(1) per update.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "dsp/arena.hpp"
+
+namespace bodyschema::dsp {
+
+class IncrementalMap {
+ public:
+  [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
+    return 2 * arena_bytes<float>(sensors * sensors) +
+           arena_bytes<std::int16_t>(sensors * sensors);
+  }
+
+  bool init(std::size_t sensors, float learning_rate, float initial_distance,
+            float initial_similarity, Arena& arena);
+
+  /// Applies eqs. 7 and 9 to pair (i, j) with a fresh TDOA and similarity.
+  void update(std::size_t i, std::size_t j, std::int16_t tdoa, float similarity);
+
+  [[nodiscard]] float distance(std::size_t i, std::size_t j) const { return distance_[i * n_ + j]; }
+  [[nodiscard]] float similarity(std::size_t i, std::size_t j) const {
+    return similarity_[i * n_ + j];
+  }
+  /// Latest raw signed TDOA of (i, j), as evaluated with i < j (tdoa(j, i) = -tdoa(i, j)).
+  [[nodiscard]] std::int16_t last_tdoa(std::size_t i, std::size_t j) const {
+    return last_tdoa_[i * n_ + j];
+  }
+  [[nodiscard]] std::span<const float> distances() const { return distance_; }
+  [[nodiscard]] std::span<const float> similarities() const { return similarity_; }
+  [[nodiscard]] std::size_t sensors() const { return n_; }
+
+ private:
+  std::span<float> distance_{};
+  std::span<float> similarity_{};
+  std::span<std::int16_t> last_tdoa_{};
+  std::size_t n_ = 0;
+  float rate_ = 0.0f;
+  float keep_ = 1.0f;
+};
+
+}  // namespace bodyschema::dsp

@@ -1,0 +1,112 @@
+#include "dsp/body_schema_estimator.hpp"
+
+namespace bodyschema::dsp {
+
+Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::byte> arena) {
+  initialised_ = false;
+  const Status status = validate(config);
+  if (status != Status::ok) {
+    return status;
+  }
+  if (arena.size() < required_bytes(config)) {
+    return Status::arena_too_small;
+  }
+  if (!Arena::aligned(arena)) {
+    return Status::arena_misaligned;
+  }
+  Arena carver(arena);
+  const std::size_t n = config.sensor_count;
+  const bool ok = covariance_.init(covariance_config(config), carver) &&
+                  map_.init(n, config.learning_rate, config.initial_distance,
+                            config.initial_similarity, carver) &&
+                  mds_.init(n, config.dims, carver) && clustering_.init(n, carver);
+  r_scratch_ = carver.take<float>(lag_stride(config.max_lag));
+  if (!ok || carver.failed()) {
+    return Status::arena_too_small;  // unreachable while required_bytes() is exact
+  }
+  config_ = config;
+  counters_ = EstimatorCounters{};
+  pairs_ = pair_count(n);
+  initialised_ = true;
+  return Status::ok;
+}
+
+void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
+  if (!initialised_) {
+    return;
+  }
+  if (codes.size() != config_.sensor_count) {
+    ++counters_.frames_rejected;
+    return;
+  }
+  counters_.codes_clamped += covariance_.push(codes);
+  ++counters_.samples;
+  const auto u = static_cast<std::uint64_t>(covariance_.history().newest());
+  const auto phase = static_cast<std::size_t>(u % config_.every);
+  evaluate_slice(phase);
+  if (phase + 1 == config_.every && covariance_.ready()) {
+    mds_.update(map_.distances(), config_.mds_iterations);
+    clustering_.update(map_.similarities(), config_.epsilon);
+    ++counters_.mds_updates;
+  }
+}
+
+void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
+  const std::size_t k = config_.every;
+  const std::size_t begin = phase * pairs_ / k;
+  const std::size_t end = (phase + 1) * pairs_ / k;
+  if (begin == end) {
+    return;
+  }
+  const bool ready = covariance_.ready();
+  // Walk (i, j) from pair index `begin`: pairs are ordered by j, then i.
+  std::size_t j = 1;
+  while (pair_index(0, j + 1) <= begin) {
+    ++j;
+  }
+  std::size_t i = begin - pair_index(0, j);
+  covariance_.prepare_partner(j, ready);
+  WindowStats reference{};
+  for (std::size_t p = begin; p < end; ++p) {
+    if (i == j) {
+      i = 0;
+      ++j;
+      covariance_.prepare_partner(j, ready);
+    }
+    covariance_.catch_up(i, j);
+    if (ready) {
+      reference = covariance_.reference_window(i);
+      const PairEstimate e = correlate(covariance_.pair_sums(i, j), reference,
+                                       covariance_.partner(), config_.window, config_.max_lag,
+                                       r_scratch_);
+      if (e.valid) {
+        map_.update(i, j, e.tdoa, e.similarity);
+        ++counters_.evaluations;
+      } else {
+        ++counters_.skipped_flat;
+      }
+    }
+    ++i;
+  }
+}
+
+std::size_t BodySchemaEstimator::solve_positions(std::size_t max_iterations, float tolerance) {
+  if (!initialised_) {
+    return 0;
+  }
+  return mds_.solve(map_.distances(), max_iterations, tolerance);
+}
+
+PairEstimate BodySchemaEstimator::evaluate_now(std::size_t i, std::size_t j,
+                                               std::span<float> r) {
+  if (!initialised_ || !covariance_.ready() || i >= j || j >= config_.sensor_count ||
+      r.size() < lag_stride(config_.max_lag)) {
+    return {};
+  }
+  covariance_.prepare_partner(j, true);
+  covariance_.catch_up(i, j);
+  return correlate(covariance_.pair_sums(i, j), covariance_.reference_window(i),
+                   covariance_.partner(), config_.window, config_.max_lag, r);
+}
+
+}  // namespace bodyschema::dsp

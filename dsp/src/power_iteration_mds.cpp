@@ -1,0 +1,209 @@
+#include "dsp/power_iteration_mds.hpp"
+
+#include <cmath>
+
+namespace bodyschema::dsp {
+
+namespace {
+
+float dot(const float* a, const float* b, std::size_t n) {
+  float s = 0.0f;
+  for (std::size_t i = 0; i < n; ++i) {
+    s += a[i] * b[i];
+  }
+  return s;
+}
+
+}  // namespace
+
+bool PowerIterationMds::init(std::size_t sensors, std::size_t dims, Arena& arena) {
+  b_ = arena.take<float>(sensors * sensors);
+  vectors_ = arena.take<float>(sensors * kMaxDims);
+  positions_ = arena.take<float>(sensors * kMaxDims);
+  work_ = arena.take<float>(sensors);
+  previous_ = arena.take<float>(sensors);
+  if (arena.failed()) {
+    return false;
+  }
+  n_ = sensors;
+  dims_ = dims;
+  has_solution_ = false;
+  return true;
+}
+
+void PowerIterationMds::double_centre(std::span<const float> distances) {
+  const float inv_n = 1.0f / static_cast<float>(n_);
+  float* row_mean = work_.data();
+  float grand = 0.0f;
+  for (std::size_t i = 0; i < n_; ++i) {
+    float s = 0.0f;
+    for (std::size_t j = 0; j < n_; ++j) {
+      const float d = distances[i * n_ + j];
+      b_[i * n_ + j] = d * d;
+      s += d * d;
+    }
+    row_mean[i] = s * inv_n;
+    grand += row_mean[i];
+  }
+  grand *= inv_n;
+  for (std::size_t i = 0; i < n_; ++i) {
+    for (std::size_t j = 0; j < n_; ++j) {
+      b_[i * n_ + j] = -0.5f * (((b_[i * n_ + j] - row_mean[i]) - row_mean[j]) + grand);
+    }
+  }
+}
+
+std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations,
+                                       float tolerance) {
+  float* v = vectors_.data() + k * n_;
+  float* y = work_.data();
+  const auto project_out_found = [&](float* x) {
+    for (std::size_t m = 0; m < k; ++m) {
+      const float* u = vectors_.data() + m * n_;
+      const float c = dot(u, x, n_);
+      for (std::size_t i = 0; i < n_; ++i) {
+        x[i] -= c * u[i];
+      }
+    }
+  };
+  const auto normalise = [&](float* x) {
+    const float norm = std::sqrt(dot(x, x, n_));
+    if (!(norm > 0.0f)) {
+      return false;
+    }
+    const float inv = 1.0f / norm;
+    for (std::size_t i = 0; i < n_; ++i) {
+      x[i] *= inv;
+    }
+    return true;
+  };
+
+  // Deterministic start, not orthogonal to low-order structure in practice.
+  const auto cold_start = [&]() {
+    for (std::size_t i = 0; i < n_; ++i) {
+      v[i] = static_cast<float>((i * (2 * k + 3) + k) % 7) - 3.0f + 0.25f * static_cast<float>(i);
+    }
+    project_out_found(v);
+    if (!normalise(v)) {
+      for (std::size_t i = 0; i < n_; ++i) {
+        v[i] = (i == k) ? 1.0f : 0.0f;
+      }
+      project_out_found(v);
+      normalise(v);
+    }
+  };
+  if (!has_solution_) {
+    cold_start();
+  } else {
+    project_out_found(v);
+    if (!normalise(v)) {
+      cold_start();
+    }
+  }
+  for (std::size_t i = 0; i < n_; ++i) {
+    previous_[i] = v[i];
+  }
+
+  std::size_t used = 0;
+  float shift = 0.0f;
+  float lambda = 0.0f;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t it = 0; it < max_iterations; ++it) {
+      for (std::size_t i = 0; i < n_; ++i) {
+        y[i] = dot(b_.data() + i * n_, v, n_) + shift * v[i];
+      }
+      project_out_found(y);
+      if (!normalise(y)) {
+        break;
+      }
+      float moved = 0.0f;
+      for (std::size_t i = 0; i < n_; ++i) {
+        const float d = std::fabs(y[i] - v[i]);
+        moved = d > moved ? d : moved;
+        v[i] = y[i];
+      }
+      ++used;
+      if (tolerance > 0.0f && moved < tolerance) {
+        break;
+      }
+    }
+    for (std::size_t i = 0; i < n_; ++i) {
+      y[i] = dot(b_.data() + i * n_, v, n_);
+    }
+    lambda = dot(v, y, n_);
+    if (lambda >= 0.0f || shift != 0.0f) {
+      break;
+    }
+    // Settled on a negative eigenvalue: B + sigma I ranks eigenvalues algebraically.
+    // Restart cold, since the current vector is the one the shift annihilates.
+    shift = -lambda;
+    cold_start();
+  }
+  eigenvalues_[k] = lambda;
+
+  // Keep the orientation of the previous solution; a first solution gets its
+  // largest-magnitude component positive.
+  float orient = 0.0f;
+  if (has_solution_) {
+    orient = dot(v, previous_.data(), n_);
+  } else {
+    float biggest = 0.0f;
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (std::fabs(v[i]) > std::fabs(biggest)) {
+        biggest = v[i];
+      }
+    }
+    orient = biggest;
+  }
+  if (orient < 0.0f) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      v[i] = -v[i];
+    }
+  }
+  return used;
+}
+
+void PowerIterationMds::finish() {
+  for (std::size_t k = 0; k < dims_; ++k) {
+    const float scale = eigenvalues_[k] > 0.0f ? std::sqrt(eigenvalues_[k]) : 0.0f;
+    const float* v = vectors_.data() + k * n_;
+    for (std::size_t i = 0; i < n_; ++i) {
+      positions_[i * dims_ + k] = v[i] * scale;
+    }
+  }
+  has_solution_ = true;
+}
+
+void PowerIterationMds::update(std::span<const float> distances, std::size_t iterations) {
+  double_centre(distances);
+  for (std::size_t k = 0; k < dims_; ++k) {
+    iterate(k, iterations, 0.0f);
+  }
+  finish();
+}
+
+std::size_t PowerIterationMds::solve(std::span<const float> distances,
+                                     std::size_t max_iterations, float tolerance) {
+  double_centre(distances);
+  return iterate_all(max_iterations, tolerance);
+}
+
+std::size_t PowerIterationMds::solve_symmetric(std::span<const float> matrix,
+                                               std::size_t max_iterations, float tolerance) {
+  for (std::size_t k = 0; k < n_ * n_; ++k) {
+    b_[k] = matrix[k];
+  }
+  return iterate_all(max_iterations, tolerance);
+}
+
+std::size_t PowerIterationMds::iterate_all(std::size_t max_iterations, float tolerance) {
+  std::size_t most = 0;
+  for (std::size_t k = 0; k < dims_; ++k) {
+    const std::size_t used = iterate(k, max_iterations, tolerance);
+    most = used > most ? used : most;
+  }
+  finish();
+  return most;
+}
+
+}  // namespace bodyschema::dsp

@@ -1,0 +1,106 @@
+#include "application.hpp"
+
+#include <span>
+
+namespace bodyschema::firmware {
+
+const char* to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::end_of_stream: return "end of stream";
+    case StopReason::sample_limit: return "sample limit reached";
+    case StopReason::source_error: return "sample source error";
+    case StopReason::sink_error: return "schema sink error";
+    case StopReason::mismatch: return "source sensor count differs from the estimator's";
+  }
+  return "unknown";
+}
+
+Application::Application(hal::SampleSource& source, hal::SchemaSink& sink,
+                         dsp::BodySchemaEstimator& estimator, const AppConfig& config)
+    : source_(source), sink_(sink), estimator_(estimator), config_(config) {
+  const std::uint16_t mid = static_cast<std::uint16_t>(1U << (estimator.config().adc_bits - 1U));
+  last_codes_.fill(mid);
+}
+
+bool Application::step() {
+  if (source_.sensor_count() != estimator_.config().sensor_count) {
+    stop_ = StopReason::mismatch;
+    return false;
+  }
+  if (config_.max_samples != 0 && estimator_.counters().samples >= config_.max_samples) {
+    stop_ = StopReason::sample_limit;
+    return false;
+  }
+  const hal::ReadStatus status = source_.read(frame_);
+  switch (status) {
+    case hal::ReadStatus::no_data_yet:
+      break;
+    case hal::ReadStatus::end_of_stream:
+      stop_ = StopReason::end_of_stream;
+      return false;
+    case hal::ReadStatus::error:
+      stop_ = StopReason::source_error;
+      return false;
+    case hal::ReadStatus::ok: {
+      const std::size_t n = estimator_.config().sensor_count;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (frame_.is_missing(k)) {
+          frame_.codes[k] = last_codes_[k];
+          ++samples_held_;
+        } else {
+          last_codes_[k] = frame_.codes[k];
+        }
+      }
+      estimator_.push(std::span<const std::uint16_t>(frame_.codes.data(), n));
+      ++since_publish_;
+      if (config_.publish_every != 0 && since_publish_ >= config_.publish_every) {
+        since_publish_ = 0;
+        pending_publish_ = true;
+      }
+      break;
+    }
+  }
+  if (pending_publish_) {
+    const hal::PublishStatus p = publish();
+    if (p == hal::PublishStatus::error) {
+      stop_ = StopReason::sink_error;
+      return false;
+    }
+    // busy: the transport is full; keep the publication pending and retry next step.
+    pending_publish_ = p == hal::PublishStatus::busy;
+  }
+  return true;
+}
+
+StopReason Application::run() {
+  while (step()) {
+  }
+  if (stop_ != StopReason::sink_error) {
+    (void)publish();
+  }
+  return stop_;
+}
+
+hal::PublishStatus Application::publish() {
+  const dsp::EstimatorCounters& c = estimator_.counters();
+  const hal::SourceStats& s = source_.stats();
+  hal::SchemaSnapshot snap;
+  snap.sample_index = c.samples == 0 ? 0 : c.samples - 1;
+  snap.t_us = frame_.t_us;
+  snap.sensor_count = estimator_.config().sensor_count;
+  snap.dims = estimator_.config().dims;
+  snap.positions = estimator_.positions();
+  snap.labels = estimator_.labels();
+  snap.cluster_count = static_cast<std::uint16_t>(estimator_.cluster_count());
+  snap.distance = estimator_.distances();
+  snap.similarity = estimator_.similarities();
+  snap.counters.samples = c.samples;
+  snap.counters.evaluations = c.evaluations;
+  snap.counters.skipped_flat = c.skipped_flat;
+  snap.counters.mds_updates = c.mds_updates;
+  snap.counters.frames_missing = s.samples_missing;
+  snap.counters.malformed = s.malformed + c.frames_rejected;
+  return sink_.publish(snap);
+}
+
+}  // namespace bodyschema::firmware

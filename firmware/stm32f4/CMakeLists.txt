@@ -1,0 +1,24 @@
+# firmware/stm32f4: the image for the NUCLEO-F446RE. It only builds here (no emulator
+# models the STM32F446); flash it with e.g.
+#   st-flash --format ihex write <dir>/firmware/stm32f4/bodyschema_fw_stm32f4.hex
+#   openocd -f board/st_nucleo_f4.cfg -c "program bodyschema_fw_stm32f4.elf verify reset exit"
+
+# The board support lives in hal/stm32f4; add it here unless hal/ already did.
+if(NOT TARGET bodyschema::hal_stm32f4)
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../hal/stm32f4
+                   ${CMAKE_BINARY_DIR}/hal/stm32f4)
+endif()
+
+add_executable(bodyschema_fw_stm32f4 main.cpp)
+set_target_properties(bodyschema_fw_stm32f4 PROPERTIES SUFFIX .elf)
+target_link_libraries(bodyschema_fw_stm32f4 PRIVATE bodyschema::hal_stm32f4)
+bodyschema_warnings(bodyschema_fw_stm32f4)
+# --gc-sections comes with the toolchain file (it pairs with -ffunction-sections there).
+set(_map $<TARGET_FILE_DIR:bodyschema_fw_stm32f4>/bodyschema_fw_stm32f4.map)
+set(_hex $<TARGET_FILE_DIR:bodyschema_fw_stm32f4>/bodyschema_fw_stm32f4.hex)
+target_link_options(bodyschema_fw_stm32f4 PRIVATE -Wl,-Map=${_map})
+set_property(TARGET bodyschema_fw_stm32f4 APPEND PROPERTY ADDITIONAL_CLEAN_FILES ${_map} ${_hex})
+add_custom_command(TARGET bodyschema_fw_stm32f4 POST_BUILD
+  COMMAND ${CMAKE_OBJCOPY} -O ihex $<TARGET_FILE:bodyschema_fw_stm32f4> ${_hex}
+  COMMAND ${CMAKE_SIZE} $<TARGET_FILE:bodyschema_fw_stm32f4>
+  VERBATIM)

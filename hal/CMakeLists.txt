@@ -1,0 +1,11 @@
+# hal/: the interfaces (header-only) and one folder per backend. A program picks a
+# backend by linking its target.
+add_library(bodyschema_hal INTERFACE)
+add_library(bodyschema::hal ALIAS bodyschema_hal)
+target_include_directories(bodyschema_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(bodyschema_hal INTERFACE cxx_std_20)
+
+if(CMAKE_CROSSCOMPILING)
+  add_subdirectory(mps2_an386)
+  add_subdirectory(stm32f4)
+endif()

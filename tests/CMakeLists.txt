@@ -1,0 +1,28 @@
+# tests/: GoogleTest on the host, one file per unit, labelled so subsets can run:
+#   ctest -L unit | property | integration | bench | nohost ...
+find_package(GTest REQUIRED)
+
+# bodyschema_test(NAME SOURCES... LABELS l1 [l2...] LIBS lib...)
+function(bodyschema_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LABELS;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  bodyschema_warnings(${name})
+  add_test(NAME ${name} COMMAND ${name})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+endfunction()
+
+add_subdirectory(reference)
+add_subdirectory(dsp)
+foreach(dir host_sim)
+  if(BODYSCHEMA_HOST_SIM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+if(BODYSCHEMA_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

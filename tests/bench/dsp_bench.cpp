@@ -1,0 +1,164 @@
+// Per-sample cost of the incremental estimator beside the paper's way (recompute every
+// window of every pair each K = 10 samples), in the same run, plus MDS time.
+//
+//   ./dsp_bench                      (Google Benchmark flags work as usual)
+//
+// The closing table divides the batch per-sample time by the incremental one.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dsp/body_schema_estimator.hpp"
+#include "../../dsp/src/lag_kernels.hpp"
+#include "reference/batch_reference.hpp"
+#include "support/signals.hpp"
+
+namespace {
+
+using bodyschema::dsp::BodySchemaEstimator;
+using bodyschema::dsp::EstimatorConfig;
+
+struct Shape {
+  std::uint16_t n, w, t;
+};
+constexpr Shape kShapes[] = {{12, 60, 90}, {12, 80, 200}, {20, 80, 120}, {32, 60, 90}, {64, 60, 90}};
+
+std::vector<std::vector<std::uint16_t>> make_frames(std::size_t n, std::size_t count) {
+  const auto base = bodyschema::test::band_limited_noise(count + 4 * n + 8, 0.9, 1);
+  std::vector<std::vector<std::uint16_t>> frames(count, std::vector<std::uint16_t>(n));
+  for (std::size_t s = 0; s < count; ++s)
+    for (std::size_t k = 0; k < n; ++k)
+      frames[s][k] = bodyschema::test::to_code(2048.0 + 700.0 * base[s + 4 * k]);
+  return frames;
+}
+
+EstimatorConfig config_of(const Shape& s) {
+  EstimatorConfig c;
+  c.sensor_count = s.n;
+  c.window = s.w;
+  c.max_lag = s.t;
+  return c;
+}
+
+// Whole per-sample cost: push, the amortised pair evaluations, F-hat/R-hat updates,
+// and the MDS + clustering update once per K samples.
+void BM_Incremental(benchmark::State& state) {
+  const Shape s = kShapes[state.range(0)];
+  const EstimatorConfig c = config_of(s);
+  const std::size_t bytes = BodySchemaEstimator::required_bytes(c);
+  std::vector<std::byte> mem(bytes + 64);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(bodyschema::dsp::kArenaAlignment, bytes, p, space);
+  BodySchemaEstimator est;
+  if (est.init(c, {static_cast<std::byte*>(p), bytes}) != bodyschema::dsp::Status::ok) {
+    state.SkipWithError("init failed");
+    return;
+  }
+  const auto frames = make_frames(s.n, 4096);
+  std::size_t k = 0;
+  for (std::size_t warm = 0; warm < c.window + 2U * c.max_lag + 20U; ++warm) est.push(frames[k++ % frames.size()]);
+  for (auto _ : state) {
+    est.push(frames[k++ % frames.size()]);
+  }
+  benchmark::DoNotOptimize(est.distances().data());
+  state.counters["state_KiB"] = static_cast<double>(bytes) / 1024.0;
+  state.SetLabel(std::string("n=") + std::to_string(s.n) + " w=" + std::to_string(s.w) +
+                 " T=" + std::to_string(s.t) + " kernel=" + bodyschema::dsp::detail::lag_kernel_name());
+}
+
+// The paper's way: every K = 10 samples, recompute every window of every pair at every
+// lag from the raw history (O(pairs x lags x w)). Timed per evaluation, reported per sample.
+void BM_BatchEveryTen(benchmark::State& state) {
+  const Shape s = kShapes[state.range(0)];
+  bodyschema::reference::BatchReference ref(s.n, s.w, s.t, 12);
+  const auto frames = make_frames(s.n, s.w + 2U * s.t + 16U);
+  for (const auto& f : frames) ref.push(f);
+  std::vector<bodyschema::reference::BatchReference::PairResult> out(ref.pair_count());
+  ref.evaluate_all(out);
+  for (auto _ : state) {
+    ref.evaluate_all(out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["per_sample_us"] = benchmark::Counter(
+      0.1, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetLabel(std::string("n=") + std::to_string(s.n) + " w=" + std::to_string(s.w) +
+                 " T=" + std::to_string(s.t) + " (one evaluation = 10 samples)");
+}
+
+void BM_MdsUpdate(benchmark::State& state) {
+  EstimatorConfig c;
+  c.sensor_count = static_cast<std::uint16_t>(state.range(0));
+  c.dims = 3;
+  const std::size_t n = c.sensor_count;
+  std::vector<std::byte> mem(bodyschema::dsp::PowerIterationMds::required_bytes(n) + 64);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(bodyschema::dsp::kArenaAlignment, bodyschema::dsp::PowerIterationMds::required_bytes(n), p, space);
+  bodyschema::dsp::Arena arena({static_cast<std::byte*>(p), space});
+  bodyschema::dsp::PowerIterationMds mds;
+  mds.init(n, 3, arena);
+  std::vector<float> d(n * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j)
+      d[i * n + j] = static_cast<float>(i > j ? i - j : j - i) + 0.01f * static_cast<float>((i * j) % 7);
+  mds.solve(d, 500, 1e-6f);
+  for (auto _ : state) {
+    mds.update(d, c.mds_iterations);
+    benchmark::DoNotOptimize(mds.positions().data());
+  }
+  state.SetLabel("n=" + std::to_string(n) + " dims=3 iterations/vector=" + std::to_string(c.mds_iterations));
+}
+
+BENCHMARK(BM_Incremental)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BatchEveryTen)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MdsUpdate)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
+
+// Console output plus a closing table: per-sample time of both ways and their ratio.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const auto& r : runs) {
+      const std::string name = r.benchmark_name();
+      const double us = r.GetAdjustedRealTime();  // microseconds per iteration
+      if (name.rfind("BM_Incremental/", 0) == 0) incremental_[arg(name)] = us;
+      if (name.rfind("BM_BatchEveryTen/", 0) == 0) batch_[arg(name)] = us / 10.0;
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    std::printf("\n%-22s %16s %16s %8s\n", "configuration", "incremental us", "batch/10 us", "ratio");
+    for (const auto& [idx, inc] : incremental_) {
+      const Shape s = kShapes[idx];
+      const auto b = batch_.find(idx);
+      char label[64];
+      std::snprintf(label, sizeof label, "n=%u w=%u T=%u", s.n, s.w, s.t);
+      if (b == batch_.end()) {
+        std::printf("%-22s %16.3f %16s %8s\n", label, inc, "-", "-");
+      } else {
+        std::printf("%-22s %16.3f %16.3f %7.0fx\n", label, inc, b->second, b->second / inc);
+      }
+    }
+  }
+
+ private:
+  static int arg(const std::string& name) { return std::stoi(name.substr(name.find('/') + 1)); }
+  std::map<int, double> incremental_;
+  std::map<int, double> batch_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,186 @@
+// The estimator facade: configuration errors, the schedule, and the end-to-end path
+// from delayed signals to positions and clusters.
+#include "dsp/body_schema_estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "support/signals.hpp"
+
+namespace bodyschema::dsp {
+namespace {
+
+std::span<std::byte> aligned(std::vector<std::byte>& v, std::size_t bytes) {
+  void* p = v.data();
+  std::size_t space = v.size();
+  std::align(kArenaAlignment, bytes, p, space);
+  return {static_cast<std::byte*>(p), bytes};
+}
+
+TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
+  const EstimatorConfig good;
+  EXPECT_EQ(validate(good), Status::ok);
+  struct Bad {
+    void (*mutate)(EstimatorConfig&);
+    Status want;
+  };
+  const Bad bad[] = {
+      {[](EstimatorConfig& c) { c.sensor_count = 1; }, Status::too_few_sensors},
+      {[](EstimatorConfig& c) { c.sensor_count = 65; }, Status::too_many_sensors},
+      {[](EstimatorConfig& c) { c.window = 0; }, Status::window_zero},
+      {[](EstimatorConfig& c) { c.window = 5000; }, Status::window_too_large},
+      {[](EstimatorConfig& c) { c.max_lag = 0; }, Status::max_lag_zero},
+      {[](EstimatorConfig& c) { c.max_lag = 2000; }, Status::max_lag_too_large},
+      {[](EstimatorConfig& c) { c.adc_bits = 16; }, Status::adc_bits_invalid},
+      {[](EstimatorConfig& c) { c.window = 512; }, Status::sums_would_overflow},
+      {[](EstimatorConfig& c) { c.adc_bits = 14; c.window = 40; }, Status::sums_would_overflow},
+      {[](EstimatorConfig& c) { c.every = 0; }, Status::every_zero},
+      {[](EstimatorConfig& c) { c.learning_rate = 0.0f; }, Status::learning_rate_invalid},
+      {[](EstimatorConfig& c) { c.learning_rate = NAN; }, Status::learning_rate_invalid},
+      {[](EstimatorConfig& c) { c.dims = 4; }, Status::dims_invalid},
+      {[](EstimatorConfig& c) { c.mds_iterations = 0; }, Status::mds_iterations_zero},
+  };
+  std::set<std::string> messages;
+  for (const auto& b : bad) {
+    EstimatorConfig c;
+    b.mutate(c);
+    EXPECT_EQ(validate(c), b.want) << to_string(b.want);
+    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
+    BodySchemaEstimator est;
+    EXPECT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), b.want);
+    EXPECT_FALSE(est.initialised());
+    messages.insert(to_string(b.want));
+  }
+  EXPECT_EQ(messages.size(), 12U) << "each status needs its own message";
+  // The largest 12-bit window that still fits the exact sums.
+  EstimatorConfig edge;
+  edge.window = 511;
+  EXPECT_EQ(validate(edge), Status::ok);
+}
+
+TEST(BodySchemaEstimator, ArenaTooSmallOrMisalignedIsRejected) {
+  const EstimatorConfig c;
+  const std::size_t need = BodySchemaEstimator::required_bytes(c);
+  std::vector<std::byte> mem(need + 64);
+  BodySchemaEstimator est;
+  EXPECT_EQ(est.init(c, aligned(mem, need - 1)), Status::arena_too_small);
+  auto a = aligned(mem, need);
+  EXPECT_EQ(est.init(c, {a.data() + 4, need}), Status::arena_misaligned);
+  EXPECT_EQ(est.init(c, a), Status::ok);
+  // A frame with the wrong number of codes is counted, not used.
+  std::vector<std::uint16_t> short_frame(11, 100);
+  est.push(short_frame);
+  EXPECT_EQ(est.counters().frames_rejected, 1U);
+  EXPECT_EQ(est.counters().samples, 0U);
+  std::vector<std::uint16_t> hot(12, 5000);  // above 12-bit full scale
+  est.push(hot);
+  EXPECT_EQ(est.counters().codes_clamped, 12U);
+  EXPECT_EQ(est.counters().samples, 1U);
+}
+
+TEST(BodySchemaEstimator, StaticEstimatorOwnsExactlyRequiredBytes) {
+  constexpr EstimatorConfig kPaperIa{};
+  StaticBodySchemaEstimator<kPaperIa> est;
+  EXPECT_EQ(est.init(), Status::ok);
+  EXPECT_EQ(sizeof(est) >= BodySchemaEstimator::required_bytes(kPaperIa), true);
+  // Paper I-a state: the documented figure (docs/DESIGN.md) is this number.
+  EXPECT_LT(BodySchemaEstimator::required_bytes(kPaperIa), 64U * 1024U);
+}
+
+TEST(BodySchemaEstimator, EveryPairIsEvaluatedOncePerRound) {
+  EstimatorConfig c;
+  c.sensor_count = 7;  // 21 pairs over K = 10 slices: uneven slices
+  c.window = 20;
+  c.max_lag = 8;
+  std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
+  BodySchemaEstimator est;
+  ASSERT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
+  const auto noise = test::band_limited_noise(2000, 0.7, 1);
+  std::vector<std::uint16_t> frame(7);
+  std::size_t first_ready = 0;
+  for (std::size_t s = 0; s < 2000; ++s) {
+    for (std::size_t k = 0; k < 7; ++k) frame[k] = test::to_code(2048 + 500 * noise[(s + 3 * k) % 2000]);
+    est.push(frame);
+    if (est.ready() && first_ready == 0) first_ready = s;
+  }
+  EXPECT_EQ(first_ready, c.window + 2U * c.max_lag - 1U);
+  const std::uint64_t ready_samples = 2000 - first_ready;
+  // Each sample evaluates one slice; over whole rounds that is every pair once per K.
+  EXPECT_NEAR(static_cast<double>(est.counters().evaluations),
+              static_cast<double>(ready_samples) * 21.0 / 10.0, 21.0);
+  EXPECT_EQ(est.counters().skipped_flat, 0U);
+  EXPECT_EQ(est.counters().mds_updates, (ready_samples + 9) / 10);
+}
+
+TEST(BodySchemaEstimator, DelayedSignalsGiveALineLayoutInOrder) {
+  // Sensors along a line see the same travelling edge with delays proportional to
+  // position: the map must put them on a line in order.
+  const std::vector<int> delay = {0, 4, 8, 12, 16, 20};
+  EstimatorConfig c;
+  c.sensor_count = static_cast<std::uint16_t>(delay.size());
+  c.window = 60;
+  c.max_lag = 30;
+  c.learning_rate = 0.01f;
+  std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
+  BodySchemaEstimator est;
+  ASSERT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
+  const std::size_t steps = 6000;
+  const auto base = test::band_limited_noise(steps + 64, 0.85, 21);
+  std::vector<std::uint16_t> frame(delay.size());
+  for (std::size_t s = 0; s < steps; ++s) {
+    for (std::size_t k = 0; k < delay.size(); ++k)
+      frame[k] = test::to_code(2048.0 + 600.0 * base[s + 30 - static_cast<std::size_t>(delay[k])]);
+    est.push(frame);
+  }
+  est.solve_positions(2000, 1e-7f);
+  const auto x = est.positions();
+  // First coordinate ordered along the line (either direction), second near zero.
+  const float sign = x[2 * 5] > x[0] ? 1.0f : -1.0f;
+  for (std::size_t k = 1; k < delay.size(); ++k) {
+    EXPECT_GT(sign * (x[2 * k] - x[2 * (k - 1)]), 3.0f) << k;
+    EXPECT_LT(std::fabs(x[2 * k + 1]), 0.5f) << k;
+  }
+  EXPECT_NEAR(std::fabs(x[2 * 5] - x[0]), 20.0f * est.distance(0, 5) / 20.0f, 0.5f);
+}
+
+TEST(BodySchemaEstimator, TwoIndependentGroupsGiveTwoClustersOneGroupGivesOne) {
+  // Group A sees delayed copies of one slow signal, group B of another, independent
+  // one. The literal eq. 8 similarity (mean R over all lags) separates them when the
+  // signals vary slowly compared with the lag range.
+  for (bool one_group : {false, true}) {
+    EstimatorConfig c;
+    c.sensor_count = 8;
+    c.window = 60;
+    c.max_lag = 20;
+    c.learning_rate = 0.01f;
+    c.epsilon = 0.3f;
+    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
+    BodySchemaEstimator est;
+    ASSERT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
+    const std::size_t steps = 8000;
+    const auto a = test::band_limited_noise(steps + 64, 0.97, 31);
+    const auto b = test::band_limited_noise(steps + 64, 0.97, 32);
+    std::vector<std::uint16_t> frame(8);
+    for (std::size_t s = 0; s < steps; ++s) {
+      for (std::size_t k = 0; k < 8; ++k) {
+        const auto& src = (k < 4 || one_group) ? a : b;
+        frame[k] = test::to_code(2048.0 + 500.0 * src[s + 10 - (k % 4) * 2]);
+      }
+      est.push(frame);
+    }
+    EXPECT_EQ(est.cluster_count(), one_group ? 1U : 2U);
+    if (!one_group) {
+      for (std::size_t k = 1; k < 4; ++k) EXPECT_EQ(est.labels()[k], est.labels()[0]);
+      for (std::size_t k = 5; k < 8; ++k) EXPECT_EQ(est.labels()[k], est.labels()[4]);
+      EXPECT_NE(est.labels()[0], est.labels()[4]);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace bodyschema::dsp

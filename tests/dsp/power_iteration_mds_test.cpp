@@ -1,0 +1,158 @@
+// MDS: exact distances of known layouts are recovered, and the power iteration agrees
+// with a dense eigensolver.
+#include "dsp/power_iteration_mds.hpp"
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace bodyschema::dsp {
+namespace {
+
+struct OwnedMds {
+  OwnedMds(std::size_t n, std::size_t dims)
+      : storage(PowerIterationMds::required_bytes(n) + kArenaAlignment) {
+    auto* p = storage.data();
+    const auto offset =
+        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
+    Arena arena({p + offset, PowerIterationMds::required_bytes(n)});
+    ok = mds.init(n, dims, arena);
+  }
+  std::vector<std::byte> storage;
+  PowerIterationMds mds;
+  bool ok = false;
+};
+
+std::vector<float> distances_of(const std::vector<double>& xyz, std::size_t n, std::size_t dims) {
+  std::vector<float> d(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      double s = 0.0;
+      for (std::size_t k = 0; k < dims; ++k) {
+        const double e = xyz[i * dims + k] - xyz[j * dims + k];
+        s += e * e;
+      }
+      d[i * n + j] = static_cast<float>(std::sqrt(s));
+    }
+  }
+  return d;
+}
+
+// Procrustes residual (rotation, reflection, scale), relative to the RMS radius of the
+// truth. Written here with Eigen's SVD so the MDS test does not depend on dsp/metrics.
+double procrustes(const std::vector<double>& truth, std::span<const float> est, std::size_t n,
+                  std::size_t dims) {
+  Eigen::MatrixXd a(n, dims), b(n, dims);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < dims; ++k) {
+      a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = truth[i * dims + k];
+      b(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = est[i * dims + k];
+    }
+  }
+  a.rowwise() -= a.colwise().mean();
+  b.rowwise() -= b.colwise().mean();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(b.transpose() * a, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::MatrixXd r = svd.matrixU() * svd.matrixV().transpose();
+  const double scale = svd.singularValues().sum() / b.squaredNorm();
+  const Eigen::MatrixXd fit = scale * b * r;
+  return std::sqrt((fit - a).squaredNorm() / a.squaredNorm());
+}
+
+class MdsRecovery : public ::testing::TestWithParam<std::tuple<std::size_t, std::size_t>> {};
+
+TEST_P(MdsRecovery, ExactDistancesOfRandomLayoutsAreRecovered) {
+  const auto [n, dims] = GetParam();
+  std::mt19937_64 rng(n * 10 + dims);
+  std::uniform_real_distribution<double> u(-40.0, 40.0);
+  for (int trial = 0; trial < 5; ++trial) {
+    std::vector<double> xyz(n * dims);
+    for (auto& v : xyz) v = u(rng);
+    OwnedMds o(n, dims);
+    ASSERT_TRUE(o.ok);
+    o.mds.solve(distances_of(xyz, n, dims), 20000, 1e-7f);
+    EXPECT_LT(procrustes(xyz, o.mds.positions(), n, dims), 1e-4) << "trial " << trial;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Layouts, MdsRecovery,
+                         ::testing::Values(std::tuple{12U, 2U}, std::tuple{12U, 3U},
+                                           std::tuple{24U, 2U}, std::tuple{64U, 2U},
+                                           std::tuple{64U, 3U}));
+
+TEST(PowerIterationMds, RingOfTwelveSensorsIsRecovered) {
+  // The Khepera layout has a doubly degenerate top eigenvalue: any basis will do.
+  const std::size_t n = 12;
+  std::vector<double> xy(2 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    xy[2 * i] = 27.5 * std::cos(2.0 * M_PI * static_cast<double>(i) / 12.0);
+    xy[2 * i + 1] = 27.5 * std::sin(2.0 * M_PI * static_cast<double>(i) / 12.0);
+  }
+  OwnedMds o(n, 2);
+  o.mds.solve(distances_of(xy, n, 2), 5000, 1e-7f);
+  EXPECT_LT(procrustes(xy, o.mds.positions(), n, 2), 1e-4);
+}
+
+TEST(PowerIterationMds, AgreesWithDenseEigensolverOnRandomSymmetricMatrices) {
+  std::mt19937_64 rng(99);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (std::size_t n : {5U, 12U, 30U}) {
+    for (int trial = 0; trial < 10; ++trial) {
+      // Random orthogonal basis; random spectrum with both signs, including negative
+      // eigenvalues larger in magnitude than the top positive ones.
+      Eigen::MatrixXd m(n, n);
+      for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = g(rng);
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(m);
+      const Eigen::MatrixXd q = qr.householderQ();
+      Eigen::VectorXd lambda(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        lambda(static_cast<Eigen::Index>(k)) = 10.0 * (static_cast<double>(n - k) / static_cast<double>(n)) - 5.0 + 0.01 * g(rng);
+      }
+      if (trial % 2 == 1) lambda(static_cast<Eigen::Index>(n - 1)) = -25.0;  // dominant negative
+      const Eigen::MatrixXd a = q * lambda.asDiagonal() * q.transpose();
+      std::vector<float> af(n * n);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = 0; j < n; ++j)
+          af[i * n + j] = static_cast<float>(a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)));
+
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> dense(a);
+      OwnedMds o(n, 3);
+      o.mds.solve_symmetric(af, 50000, 1e-7f);
+      for (std::size_t k = 0; k < 3; ++k) {
+        const Eigen::Index col = static_cast<Eigen::Index>(n - 1 - k);  // ascending order
+        EXPECT_NEAR(o.mds.eigenvalues()[k], dense.eigenvalues()(col), 1e-3)
+            << "n=" << n << " trial=" << trial << " k=" << k;
+        double c = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+          c += o.mds.eigenvector(k)[i] * dense.eigenvectors()(static_cast<Eigen::Index>(i), col);
+        }
+        EXPECT_GT(std::fabs(c), 0.999) << "n=" << n << " trial=" << trial << " k=" << k;
+      }
+    }
+  }
+}
+
+TEST(PowerIterationMds, WarmStartKeepsOrientationAcrossUpdates) {
+  const std::size_t n = 12;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-30.0, 30.0);
+  std::vector<double> xy(2 * n);
+  for (auto& v : xy) v = u(rng);
+  OwnedMds o(n, 2);
+  o.mds.solve(distances_of(xy, n, 2), 5000, 1e-7f);
+  std::vector<float> first(o.mds.positions().begin(), o.mds.positions().end());
+  for (int step = 0; step < 50; ++step) {
+    for (auto& v : xy) v += 0.01 * u(rng) / 30.0;  // slow drift of the layout
+    o.mds.update(distances_of(xy, n, 2), 4);
+  }
+  double moved = 0.0;
+  for (std::size_t k = 0; k < first.size(); ++k) {
+    moved = std::max(moved, static_cast<double>(std::fabs(first[k] - o.mds.positions()[k])));
+  }
+  EXPECT_LT(moved, 2.0) << "the map flipped or rotated between updates";
+}
+
+}  // namespace
+}  // namespace bodyschema::dsp
