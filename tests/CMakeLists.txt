@@ -18,6 +18,7 @@ endfunction()
 
 add_subdirectory(reference)
 add_subdirectory(dsp)
+add_subdirectory(hal)
 foreach(dir host_sim)
   if(BODYSCHEMA_HOST_SIM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})

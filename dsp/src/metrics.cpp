@@ -105,6 +105,31 @@ double relative_error_fixed(std::span<const float> truth, std::span<const float>
   return sum / static_cast<double>(n);
 }
 
+// Best rotation/reflection Q and scale s mapping the centred estimate b onto the
+// centred truth a. Returns false when the truth is degenerate; scale 0 for a collapsed
+// estimate.
+template <int D>
+bool procrustes_fit(const Layout<D>& a, const Layout<D>& b, Mat<D>& q, double& scale) {
+  if (!(a.squaredNorm() > 0.0)) return false;
+  const double estimate_sq = b.squaredNorm();
+  if (estimate_sq == 0.0) {
+    q = Mat<D>::Identity();
+    scale = 0.0;
+    return true;
+  }
+  // Cross-covariance B^T A, summed row by row (fixed-size outer products: no GEMM path).
+  Mat<D> cross = Mat<D>::Zero();
+  for (Eigen::Index r = 0; r < a.rows(); ++r) {
+    cross += b.row(r).transpose() * a.row(r);
+  }
+  const Eigen::JacobiSVD<Mat<D>> svd(cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  q = svd.matrixU() * svd.matrixV().transpose();  // rotation or reflection
+  // trace(S) = trace(Q^T B^T A) since Q^T U S V^T = V S V^T. (Read through Q rather than
+  // singularValues(): g++ 12 -O2 misreports the latter as maybe-uninitialized.)
+  scale = (q.transpose() * cross).trace() / estimate_sq;
+  return true;
+}
+
 template <int D>
 double procrustes_fixed(std::span<const float> truth, std::span<const float> estimate,
                         std::size_t n) {
@@ -113,28 +138,39 @@ double procrustes_fixed(std::span<const float> truth, std::span<const float> est
   if (!load_centred<D>(truth, n, false, a) || !load_centred<D>(estimate, n, false, b)) {
     return kInvalidLayout;
   }
-  const double truth_sq = a.squaredNorm();
-  if (!(truth_sq > 0.0)) return kInvalidLayout;
-  const double estimate_sq = b.squaredNorm();
-  if (estimate_sq == 0.0) return 1.0;  // best scale is 0: the residual is the whole truth
-
-  // Cross-covariance B^T A, summed row by row (fixed-size outer products: no GEMM path).
-  Mat<D> cross = Mat<D>::Zero();
-  for (Eigen::Index r = 0; r < a.rows(); ++r) {
-    cross += b.row(r).transpose() * a.row(r);
-  }
-  const Eigen::JacobiSVD<Mat<D>> svd(cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Mat<D> q = svd.matrixU() * svd.matrixV().transpose();  // rotation or reflection
-  // trace(S) = trace(Q^T B^T A) since Q^T U S V^T = V S V^T. (Read through Q rather than
-  // singularValues(): g++ 12 -O2 misreports the latter as maybe-uninitialized.)
-  const double scale = (q.transpose() * cross).trace() / estimate_sq;
-
+  Mat<D> q;
+  double scale = 0.0;
+  if (!procrustes_fit<D>(a, b, q, scale)) return kInvalidLayout;
+  if (scale == 0.0) return 1.0;  // best scale is 0: the residual is the whole truth
   double residual_sq = 0.0;
   for (Eigen::Index r = 0; r < a.rows(); ++r) {
     const Eigen::Matrix<double, 1, D> fitted = scale * (b.row(r) * q);
     residual_sq += (a.row(r) - fitted).squaredNorm();
   }
-  return std::sqrt(residual_sq / truth_sq);
+  return std::sqrt(residual_sq / a.squaredNorm());
+}
+
+template <int D>
+bool procrustes_align_fixed(std::span<const float> truth, std::span<const float> estimate,
+                            std::size_t n, std::span<float> aligned) {
+  Layout<D> a;
+  Layout<D> b;
+  if (!load_centred<D>(truth, n, false, a) || !load_centred<D>(estimate, n, false, b)) {
+    return false;
+  }
+  Mat<D> q;
+  double scale = 0.0;
+  if (!procrustes_fit<D>(a, b, q, scale)) return false;
+  for (int k = 0; k < D; ++k) {
+    double mean = 0.0;
+    for (std::size_t i = 0; i < n; ++i) mean += static_cast<double>(truth[i * D + static_cast<std::size_t>(k)]);
+    mean /= static_cast<double>(n);
+    for (Eigen::Index r = 0; r < a.rows(); ++r) {
+      const double v = scale * (b.row(r) * q.col(k))(0, 0) + mean;
+      aligned[static_cast<std::size_t>(r) * D + static_cast<std::size_t>(k)] = static_cast<float>(v);
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -160,6 +196,13 @@ double procrustes_error(std::span<const float> truth, std::span<const float> est
   if (!shape_ok(truth, estimate, n, dims)) return kInvalidLayout;
   return dims == 2 ? procrustes_fixed<2>(truth, estimate, n)
                    : procrustes_fixed<3>(truth, estimate, n);
+}
+
+bool procrustes_align(std::span<const float> truth, std::span<const float> estimate,
+                      std::size_t n, std::size_t dims, std::span<float> aligned) {
+  if (!shape_ok(truth, estimate, n, dims) || aligned.size() < n * dims) return false;
+  return dims == 2 ? procrustes_align_fixed<2>(truth, estimate, n, aligned)
+                   : procrustes_align_fixed<3>(truth, estimate, n, aligned);
 }
 
 }  // namespace bodyschema::dsp::metrics

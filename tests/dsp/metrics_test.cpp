@@ -251,6 +251,21 @@ TEST(Metrics, RandomLayoutsGiveFiniteNonNegativeErrors) {
   }
 }
 
+TEST(Metrics, AlignMapsTheEstimateOntoTheTruth) {
+  for (std::size_t dims : {2U, 3U}) {
+    const Layout a = dims == 2 ? ring_2d() : sphere_3d();
+    const std::size_t n = rows(a, dims);
+    Layout b = dims == 2 ? transform<2>(a, rotation_2d(0.7), 1.7, {3.2, -1.1})
+                         : transform<3>(a, rotation_3d(1, 2, 3, 0.9), 0.6, {1.0, 2.0, -3.0});
+    for (std::size_t r = 0; r < n; ++r) b[r * dims] = -b[r * dims];  // and a mirror
+    Layout aligned(a.size(), 99.0f);
+    ASSERT_TRUE(procrustes_align(a, b, n, dims, aligned));
+    for (std::size_t k = 0; k < a.size(); ++k) EXPECT_NEAR(aligned[k], a[k], 1e-5) << dims << " " << k;
+  }
+  Layout small(3);
+  EXPECT_FALSE(procrustes_align(ring_2d(), ring_2d(), 12, 2, small));
+}
+
 TEST(Metrics, DegenerateInputGivesTheSentinel) {
   const Layout a = ring_2d();
   const Layout one = {1.0f, 2.0f};

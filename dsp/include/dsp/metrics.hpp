@@ -57,4 +57,10 @@ double relative_error_mirror(std::span<const float> truth, std::span<const float
 double procrustes_error(std::span<const float> truth, std::span<const float> estimate,
                         std::size_t n, std::size_t dims);
 
+/// The estimate mapped onto the truth by the same best rotation, reflection and scale
+/// (and the truth's centroid), written to `aligned` (n x dims): for plotting estimated
+/// over true positions. False (nothing written) for degenerate input.
+bool procrustes_align(std::span<const float> truth, std::span<const float> estimate,
+                      std::size_t n, std::size_t dims, std::span<float> aligned);
+
 }  // namespace bodyschema::dsp::metrics

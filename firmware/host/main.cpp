@@ -1,0 +1,476 @@
+// bodyschema: the host build of the firmware, and its command-line front end.
+//
+//   bodyschema run SCENARIO [--steps N] [--seed S] [--runs N] [--record FILE] [--out DIR]
+//   bodyschema replay FILE [--truth FILE] [--period-us P] [--out DIR]
+//   bodyschema list
+//
+// Both run the same firmware::Application as every target: frames from a SampleSource
+// (the host simulator, or a recorded stream) go into the estimator, and the schema is
+// published every 100 samples to a SchemaSink that keeps the error metrics and
+// snapshots for the reports. Method parameters come from the scenario file and can be
+// overridden: --window (w), --max-lag (T), --learning-rate (lambda), --every (K),
+// --epsilon, --dims.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "app/application.hpp"
+#include "dsp/body_schema_estimator.hpp"
+#include "hal/replay/csv_replay_source.hpp"
+#include "host_sim/scenario.hpp"
+#include "host_sim/simulated_source.hpp"
+#include "recording_source.hpp"
+#include "report_sink.hpp"
+#include "truth_csv.hpp"
+
+namespace fs = std::filesystem;
+using namespace bodyschema;
+
+namespace {
+
+constexpr std::uint32_t kPublishEvery = 100;
+
+struct MethodOverrides {
+  std::optional<std::uint16_t> window, max_lag, every;
+  std::optional<float> learning_rate, epsilon;
+  std::optional<std::uint8_t> dims;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
+    cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
+    cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
+    cmd.add_option("--every", every, "K: samples between evaluations of a pair");
+    cmd.add_option("--epsilon", epsilon, "clustering threshold (eq. 10)");
+    cmd.add_option("--dims", dims, "MDS output dimension, 2 or 3")->check(CLI::IsMember({2, 3}));
+  }
+  void apply(dsp::EstimatorConfig& c) const {
+    if (window) c.window = *window;
+    if (max_lag) c.max_lag = *max_lag;
+    if (every) c.every = *every;
+    if (learning_rate) c.learning_rate = *learning_rate;
+    if (epsilon) c.epsilon = *epsilon;
+    if (dims) c.dims = *dims;
+  }
+};
+
+/// An estimator with its arena on the heap, allocated once at start-up.
+class HostEstimator {
+ public:
+  explicit HostEstimator(const dsp::EstimatorConfig& c)
+      : storage_(dsp::BodySchemaEstimator::required_bytes(c) + dsp::kArenaAlignment) {
+    void* p = storage_.data();
+    std::size_t space = storage_.size();
+    std::align(dsp::kArenaAlignment, dsp::BodySchemaEstimator::required_bytes(c), p, space);
+    status_ = estimator_.init(c, {static_cast<std::byte*>(p), dsp::BodySchemaEstimator::required_bytes(c)});
+  }
+  dsp::Status status() const { return status_; }
+  dsp::BodySchemaEstimator& get() { return estimator_; }
+
+ private:
+  std::vector<std::byte> storage_;
+  dsp::BodySchemaEstimator estimator_;
+  dsp::Status status_;
+};
+
+class Progress {
+ public:
+  Progress(std::string label, std::uint64_t total, bool enabled)
+      : label_(std::move(label)), total_(total), enabled_(enabled && isatty(2) != 0) {}
+  void update(std::uint64_t done) {
+    if (!enabled_ || total_ == 0) return;
+    const auto pct = static_cast<int>(100 * done / total_);
+    if (pct == last_) return;
+    last_ = pct;
+    const int bar = pct * 30 / 100;
+    std::fprintf(stderr, "\r%-28s [%.*s%*s] %3d%%", label_.c_str(), bar,
+                 "##############################", 30 - bar, "", pct);
+    if (done >= total_) std::fputc('\n', stderr);
+  }
+
+ private:
+  std::string label_;
+  std::uint64_t total_;
+  bool enabled_;
+  int last_ = -1;
+};
+
+struct RunResult {
+  std::vector<firmware::ErrorRow> rows;
+  std::vector<firmware::Snapshot> snapshots;
+  firmware::Snapshot last;
+  dsp::EstimatorCounters counters;
+  hal::SourceStats source;
+  std::vector<std::pair<std::uint64_t, std::uint16_t>> true_clusters;  // (step, count)
+};
+
+RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config,
+                   const std::vector<float>& truth, const std::set<std::uint64_t>& snapshot_steps,
+                   std::uint64_t expected_steps, Progress& progress,
+                   const host_sim::SimulatedSource* sim) {
+  HostEstimator est(config);
+  if (est.status() != dsp::Status::ok) {
+    throw std::runtime_error(std::string("estimator configuration: ") + dsp::to_string(est.status()));
+  }
+  firmware::ReportSink sink(truth, config.dims, snapshot_steps);
+  firmware::AppConfig app_config;
+  app_config.publish_every = kPublishEvery;
+  firmware::Application app(source, sink, est.get(), app_config);
+  RunResult result;
+  std::uint64_t since = 0;
+  while (app.step()) {
+    const std::uint64_t done = est.get().counters().samples;
+    if (++since >= 500) {
+      since = 0;
+      progress.update(std::min(done, expected_steps));
+    }
+    if (sim != nullptr && done % kPublishEvery == 0 && done > 0 &&
+        (result.true_clusters.empty() || result.true_clusters.back().first != done)) {
+      result.true_clusters.emplace_back(done, sim->partition_at(done - 1).cluster_count);
+    }
+  }
+  if (app.stop_reason() == firmware::StopReason::source_error) {
+    std::cerr << "bodyschema: the sample source stopped: " << source.last_error() << "\n";
+  } else if (app.stop_reason() == firmware::StopReason::mismatch) {
+    throw std::runtime_error("the source has " + std::to_string(source.sensor_count()) +
+                             " sensors but the estimator is configured for " +
+                             std::to_string(config.sensor_count));
+  }
+  (void)app.publish();
+  progress.update(expected_steps);
+  result.rows = sink.rows();
+  result.snapshots = sink.snapshots();
+  result.last = sink.last();
+  result.counters = est.get().counters();
+  result.source = source.stats();
+  return result;
+}
+
+std::string fmt(const std::optional<double>& v) {
+  if (!v) return "";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6f", *v);
+  return buf;
+}
+
+void write_errors(const fs::path& path, const std::vector<firmware::ErrorRow>& rows) {
+  std::ofstream out(path);
+  out << "step,relative_error,relative_error_mirror,procrustes_error,clusters\n";
+  for (const auto& r : rows) {
+    out << r.step << ',' << fmt(r.relative) << ',' << fmt(r.relative_mirror) << ','
+        << fmt(r.procrustes) << ',' << r.clusters << '\n';
+  }
+}
+
+void write_matrix(const fs::path& path, const std::vector<float>& m, std::size_t n) {
+  std::ofstream out(path);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) out << (j ? "," : "") << m[i * n + j];
+    out << '\n';
+  }
+}
+
+void write_positions(const fs::path& path, const firmware::Snapshot& s, const std::vector<float>& truth,
+                     std::size_t n, std::size_t dims) {
+  static const char* axis[] = {"x", "y", "z"};
+  std::ofstream out(path);
+  out << "sensor,label";
+  for (std::size_t k = 0; k < dims; ++k) out << ",est_" << axis[k];
+  if (!truth.empty()) {
+    for (std::size_t k = 0; k < dims; ++k) out << ",true_" << axis[k] << "_m";
+    if (!s.aligned.empty())
+      for (std::size_t k = 0; k < dims; ++k) out << ",aligned_" << axis[k] << "_m";
+  }
+  out << '\n';
+  for (std::size_t i = 0; i < n; ++i) {
+    out << i << ',' << unsigned(s.labels.empty() ? 0 : s.labels[i]);
+    for (std::size_t k = 0; k < dims; ++k) out << ',' << s.positions[i * dims + k];
+    if (!truth.empty()) {
+      for (std::size_t k = 0; k < dims; ++k) out << ',' << truth[i * dims + k];
+      if (!s.aligned.empty())
+        for (std::size_t k = 0; k < dims; ++k) out << ',' << s.aligned[i * dims + k];
+    }
+    out << '\n';
+  }
+}
+
+/// Mean of each metric over runs, row by row (runs share their steps).
+std::vector<firmware::ErrorRow> mean_rows(const std::vector<RunResult>& runs) {
+  std::vector<firmware::ErrorRow> mean = runs.front().rows;
+  for (std::size_t r = 0; r < mean.size(); ++r) {
+    auto avg = [&](auto member) -> std::optional<double> {
+      double s = 0.0;
+      std::size_t c = 0;
+      for (const auto& run : runs) {
+        if (r < run.rows.size() && (run.rows[r].*member)) {
+          s += *(run.rows[r].*member);
+          ++c;
+        }
+      }
+      if (c == 0) return std::nullopt;
+      return s / static_cast<double>(c);
+    };
+    mean[r].relative = avg(&firmware::ErrorRow::relative);
+    mean[r].relative_mirror = avg(&firmware::ErrorRow::relative_mirror);
+    mean[r].procrustes = avg(&firmware::ErrorRow::procrustes);
+    double clusters = 0.0;
+    for (const auto& run : runs) clusters += r < run.rows.size() ? run.rows[r].clusters : 0;
+    mean[r].clusters = static_cast<std::uint16_t>(std::lround(clusters / static_cast<double>(runs.size())));
+  }
+  return mean;
+}
+
+const firmware::ErrorRow* row_at(const std::vector<firmware::ErrorRow>& rows, std::uint64_t step) {
+  for (const auto& r : rows)
+    if (r.step >= step) return &r;
+  return nullptr;
+}
+
+/// The paper's reported values for the experiment a scenario reproduces.
+struct PaperPoint {
+  std::uint64_t step;
+  const char* what;
+  double value;
+};
+std::vector<PaperPoint> paper_points(const std::string& name) {
+  if (name == "ia_avoid") return {{1000, "relative error", 0.3}, {8000, "relative error", 0.1}};
+  if (name == "ib_walk") return {{10000, "relative error", 0.2}};
+  if (name == "ii_two_robots")
+    return {{30000, "clusters", 1}, {95000, "clusters", 2}, {145000, "clusters", 1}};
+  return {};
+}
+
+void print_table(const std::string& name, const std::vector<firmware::ErrorRow>& rows,
+                 std::uint64_t steps, bool have_truth, std::size_t runs) {
+  std::set<std::uint64_t> at = {1000, 2000, 8000, 10000};
+  for (const auto& p : paper_points(name)) at.insert(p.step);
+  at.insert(steps);
+  std::printf("\n%s, mean of %zu run(s):\n", name.c_str(), runs);
+  std::printf("%8s  %10s  %10s  %10s  %8s  %s\n", "step", "e_r(eq.11)", "e_r mirror", "procrustes",
+              "clusters", "paper");
+  for (std::uint64_t s : at) {
+    if (s > steps) continue;
+    const auto* r = row_at(rows, s);
+    if (r == nullptr) continue;
+    std::string paper;
+    for (const auto& p : paper_points(name))
+      if (p.step == s) paper = std::string(p.what) + " " + fmt(p.value).substr(0, 4);
+    auto cell = [&](const std::optional<double>& v) { return have_truth && v ? fmt(v).substr(0, 6) : std::string("-"); };
+    std::printf("%8llu  %10s  %10s  %10s  %8u  %s\n", static_cast<unsigned long long>(r->step),
+                cell(r->relative).c_str(), cell(r->relative_mirror).c_str(), cell(r->procrustes).c_str(),
+                r->clusters, paper.c_str());
+  }
+}
+
+void write_outputs(const fs::path& dir, const std::vector<RunResult>& runs, const std::vector<float>& truth,
+                   std::size_t n, std::size_t dims) {
+  fs::create_directories(dir);
+  const auto mean = mean_rows(runs);
+  write_errors(dir / "errors.csv", mean);
+  if (runs.size() > 1) {
+    for (std::size_t k = 0; k < runs.size(); ++k)
+      write_errors(dir / ("errors_run" + std::to_string(k) + ".csv"), runs[k].rows);
+  }
+  const RunResult& first = runs.front();
+  write_positions(dir / "positions_final.csv", first.last, truth, n, dims);
+  write_matrix(dir / "similarity.csv", first.last.similarity, n);
+  write_matrix(dir / "distance.csv", first.last.distance, n);
+  for (const auto& s : first.snapshots) {
+    const std::string tag = std::to_string(s.step);
+    write_positions(dir / ("positions_" + tag + ".csv"), s, truth, n, dims);
+    write_matrix(dir / ("similarity_" + tag + ".csv"), s.similarity, n);
+  }
+  if (!first.true_clusters.empty()) {
+    std::ofstream out(dir / "true_clusters.csv");
+    out << "step,clusters\n";
+    for (const auto& [step, c] : first.true_clusters) out << step << ',' << c << '\n';
+  }
+}
+
+void print_counters(const RunResult& r) {
+  std::printf("samples %llu, pair evaluations %llu (skipped flat %llu), MDS updates %llu, "
+              "source: missing %llu, gaps %llu, malformed %llu\n",
+              static_cast<unsigned long long>(r.counters.samples),
+              static_cast<unsigned long long>(r.counters.evaluations),
+              static_cast<unsigned long long>(r.counters.skipped_flat),
+              static_cast<unsigned long long>(r.counters.mds_updates),
+              static_cast<unsigned long long>(r.source.samples_missing),
+              static_cast<unsigned long long>(r.source.gaps),
+              static_cast<unsigned long long>(r.source.malformed));
+}
+
+dsp::EstimatorConfig config_from(const host_sim::MethodParameters& m, std::uint16_t sensors) {
+  dsp::EstimatorConfig c;
+  c.sensor_count = sensors;
+  c.window = m.window;
+  c.max_lag = m.max_lag;
+  c.every = m.every;
+  c.learning_rate = static_cast<float>(m.learning_rate);
+  c.epsilon = static_cast<float>(m.epsilon);
+  c.dims = m.dims;
+  return c;
+}
+
+std::set<std::uint64_t> default_snapshots(std::uint64_t steps) {
+  std::set<std::uint64_t> s;
+  for (std::uint64_t v : {0ULL, 1000ULL, 2000ULL, 5000ULL, 10000ULL, 45000ULL, 95000ULL, 145000ULL})
+    if (v <= steps) s.insert(v == 0 ? kPublishEvery : v);
+  return s;
+}
+
+int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps,
+            std::optional<std::uint64_t> seed, std::size_t runs, const std::string& record,
+            const std::string& out_dir, const MethodOverrides& overrides, bool progress) {
+  host_sim::Scenario scenario = host_sim::load_scenario(scenario_name);
+  if (steps) scenario.steps = *steps;
+  dsp::EstimatorConfig config = config_from(scenario.method, scenario.sensor_count());
+  overrides.apply(config);
+  if (const dsp::Status st = dsp::validate(config); st != dsp::Status::ok) {
+    std::cerr << "bodyschema: " << dsp::to_string(st) << "\n";
+    return 2;
+  }
+  const std::uint64_t first_seed = seed.value_or(scenario.seed);
+  std::vector<RunResult> results;
+  std::vector<float> truth;
+  for (std::size_t k = 0; k < runs; ++k) {
+    host_sim::SimulatedSource sim(scenario, first_seed + k);
+    truth.assign(static_cast<std::size_t>(sim.sensor_count()) * config.dims, 0.0f);
+    const auto t = sim.truth_positions();
+    for (std::size_t i = 0; i < t.size(); ++i)
+      for (std::size_t d = 0; d < config.dims; ++d) truth[i * config.dims + d] = static_cast<float>(t[i].position_m[static_cast<Eigen::Index>(d)]);
+    Progress bar(scenario.name + " seed " + std::to_string(first_seed + k), scenario.steps, progress);
+    if (k == 0 && !record.empty()) {
+      std::FILE* f = std::fopen(record.c_str(), "w");
+      if (f == nullptr) {
+        std::cerr << "bodyschema: cannot write --record file " << record << "\n";
+        return 2;
+      }
+      firmware::RecordingSource rec(sim, f);
+      results.push_back(run_once(rec, config, truth, default_snapshots(scenario.steps), scenario.steps, bar, &sim));
+      std::fclose(f);
+    } else {
+      results.push_back(run_once(sim, config, truth, default_snapshots(scenario.steps), scenario.steps, bar, &sim));
+    }
+    if (k == 0 && !out_dir.empty()) {
+      fs::create_directories(out_dir);
+      std::ofstream tf(fs::path(out_dir) / "truth.csv");
+      host_sim::write_truth_csv(tf, sim.truth_positions(), config.dims);
+    }
+  }
+  const std::string name = fs::path(scenario.source).stem().string();
+  print_table(name, mean_rows(results), scenario.steps, true, runs);
+  std::printf("clusters at the end: %zu   ", static_cast<std::size_t>(results.front().last.labels.empty() ? 0 : results.front().rows.back().clusters));
+  print_counters(results.front());
+  if (!out_dir.empty()) {
+    write_outputs(out_dir, results, truth, scenario.sensor_count(), config.dims);
+    std::printf("outputs in %s\n", out_dir.c_str());
+  }
+  return 0;
+}
+
+int cmd_replay(const std::string& file, const std::string& truth_file, std::uint32_t period_us,
+               const std::string& out_dir, const MethodOverrides& overrides, bool progress) {
+  hal::CsvReplaySource src;
+  if (!src.open(file, period_us)) {
+    std::cerr << "bodyschema: " << src.last_error() << "\n";
+    return 2;
+  }
+  dsp::EstimatorConfig config;
+  config.sensor_count = src.sensor_count();
+  overrides.apply(config);
+  if (const dsp::Status st = dsp::validate(config); st != dsp::Status::ok) {
+    std::cerr << "bodyschema: " << dsp::to_string(st) << "\n";
+    return 2;
+  }
+  std::vector<float> truth;
+  if (!truth_file.empty()) {
+    firmware::TruthLayout layout;
+    std::string error;
+    if (!firmware::read_truth_csv(truth_file, layout, error)) {
+      std::cerr << "bodyschema: " << error << "\n";
+      return 2;
+    }
+    if (layout.sensors != src.sensor_count()) {
+      std::cerr << "bodyschema: " << truth_file << " has " << layout.sensors << " sensors, the stream "
+                << src.sensor_count() << "\n";
+      return 2;
+    }
+    truth = firmware::project(layout, config.dims);
+  }
+  Progress bar(fs::path(file).filename().string(), 0, progress);
+  std::vector<RunResult> results;
+  results.push_back(run_once(src, config, truth, default_snapshots(~0ULL), ~0ULL, bar, nullptr));
+  const std::string warnings = src.take_warnings();
+  if (!warnings.empty()) std::cerr << warnings;
+  print_table(fs::path(file).stem().string(), results.front().rows, results.front().counters.samples,
+              !truth.empty(), 1);
+  print_counters(results.front());
+  if (!out_dir.empty()) {
+    write_outputs(out_dir, results, truth, config.sensor_count, config.dims);
+    std::printf("outputs in %s\n", out_dir.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bodyschema: learn where a robot's light sensors sit from their signals"};
+  app.require_subcommand(1);
+  bool no_progress = false;
+  app.add_flag("--no-progress", no_progress, "no progress bar");
+
+  auto* run = app.add_subcommand("run", "simulate a scenario and estimate its body schema");
+  std::string scenario;
+  std::optional<std::uint64_t> steps, seed;
+  std::size_t runs = 1;
+  std::string record, out_dir;
+  MethodOverrides run_overrides;
+  run->add_option("scenario", scenario, "scenario name (see `bodyschema list`) or TOML file")->required();
+  run->add_option("--steps", steps, "simulation steps (default: the scenario's)");
+  run->add_option("--seed", seed, "first seed (default: the scenario's)");
+  run->add_option("--runs", runs, "runs with consecutive seeds, averaged")->check(CLI::Range(1, 1000));
+  run->add_option("--record", record, "write the sample stream of the first run as CSV");
+  run->add_option("--out", out_dir, "directory for errors.csv, positions, matrices");
+  run_overrides.add_to(*run);
+
+  auto* replay = app.add_subcommand("replay", "run the estimator on a recorded stream");
+  std::string file, truth_file, replay_out;
+  std::uint32_t period_us = 0;
+  MethodOverrides replay_overrides;
+  replay->add_option("file", file, "recorded stream: CSV t_us,s0,s1,...")->required();
+  replay->add_option("--truth", truth_file, "true layout, CSV sensor,x_m,y_m[,z_m]: adds the error metrics");
+  replay->add_option("--period-us", period_us, "sample period (default: from the first two rows)");
+  replay->add_option("--out", replay_out, "directory for errors.csv, positions, matrices");
+  replay_overrides.add_to(*replay);
+
+  auto* list = app.add_subcommand("list", "list the scenarios");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run) return cmd_run(scenario, steps, seed, runs, record, out_dir, run_overrides, !no_progress);
+    if (*replay) return cmd_replay(file, truth_file, period_us, replay_out, replay_overrides, !no_progress);
+    if (*list) {
+      for (const auto& s : host_sim::list_scenarios()) std::cout << s << "\n";
+      return 0;
+    }
+  } catch (const host_sim::ScenarioError& e) {
+    std::cerr << "bodyschema: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "bodyschema: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,51 @@
+#include "report_sink.hpp"
+
+#include "dsp/metrics.hpp"
+
+namespace bodyschema::firmware {
+
+namespace {
+std::optional<double> valid(double v) {
+  if (v < 0.0) return std::nullopt;  // metrics::kInvalidLayout
+  return v;
+}
+}  // namespace
+
+ReportSink::ReportSink(std::vector<float> truth, std::uint8_t dims,
+                       std::set<std::uint64_t> snapshot_steps)
+    : truth_(std::move(truth)), dims_(dims), pending_(std::move(snapshot_steps)) {}
+
+hal::PublishStatus ReportSink::publish(const hal::SchemaSnapshot& s) {
+  namespace m = dsp::metrics;
+  const std::uint64_t step = s.counters.samples;
+  ErrorRow row;
+  row.step = step;
+  row.clusters = s.cluster_count;
+  Snapshot snap;
+  snap.step = step;
+  snap.positions.assign(s.positions.begin(), s.positions.end());
+  snap.similarity.assign(s.similarity.begin(), s.similarity.end());
+  snap.distance.assign(s.distance.begin(), s.distance.end());
+  snap.labels.assign(s.labels.begin(), s.labels.end());
+  if (!truth_.empty() && s.counters.mds_updates > 0) {
+    row.relative = valid(m::relative_error(truth_, s.positions, s.sensor_count, dims_));
+    row.relative_mirror = valid(m::relative_error_mirror(truth_, s.positions, s.sensor_count, dims_));
+    row.procrustes = valid(m::procrustes_error(truth_, s.positions, s.sensor_count, dims_));
+    snap.aligned.resize(snap.positions.size());
+    if (!m::procrustes_align(truth_, s.positions, s.sensor_count, dims_, snap.aligned)) {
+      snap.aligned.clear();
+    }
+  }
+  // The final publication repeats the last periodic one when the run ends on a multiple.
+  if (rows_.empty() || rows_.back().step != step) {
+    rows_.push_back(row);
+  }
+  while (!pending_.empty() && *pending_.begin() <= step) {
+    pending_.erase(pending_.begin());
+    if (snapshots_.empty() || snapshots_.back().step != step) snapshots_.push_back(snap);
+  }
+  last_ = std::move(snap);
+  return hal::PublishStatus::ok;
+}
+
+}  // namespace bodyschema::firmware

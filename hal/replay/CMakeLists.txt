@@ -1,0 +1,6 @@
+# hal/replay: recorded streams as a SampleSource (host only).
+add_library(bodyschema_hal_replay STATIC src/csv_replay_source.cpp)
+add_library(bodyschema::hal_replay ALIAS bodyschema_hal_replay)
+target_include_directories(bodyschema_hal_replay PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(bodyschema_hal_replay PUBLIC bodyschema::hal)
+bodyschema_warnings(bodyschema_hal_replay)
