@@ -1,0 +1,33 @@
+# host_sim/: the paper's experiments as a simulated SampleSource (host only).
+#
+# The scenario files are looked up by name in BODYSCHEMA_SCENARIO_DIR, compiled into the
+# library; point it at the installed copy (share/bodyschema/scenarios) when packaging.
+# At run time the environment variable of the same name overrides it.
+find_package(tomlplusplus 3 REQUIRED)
+
+set(BODYSCHEMA_SCENARIO_DIR "${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
+    CACHE PATH "Directory where load_scenario() finds scenarios by name")
+
+add_library(bodyschema_host_sim
+  src/geometry.cpp
+  src/khepera_fleet.cpp
+  src/quadruped.cpp
+  src/random_stream.cpp
+  src/scenario.cpp
+  src/simulated_source.cpp
+)
+add_library(bodyschema::host_sim ALIAS bodyschema_host_sim)
+target_include_directories(bodyschema_host_sim
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(bodyschema_host_sim
+  PUBLIC bodyschema::hal Eigen3::Eigen
+  PRIVATE tomlplusplus::tomlplusplus)
+target_compile_features(bodyschema_host_sim PUBLIC cxx_std_20)
+target_compile_definitions(bodyschema_host_sim
+  PRIVATE BODYSCHEMA_SCENARIO_DIR="${BODYSCHEMA_SCENARIO_DIR}")
+bodyschema_warnings(bodyschema_host_sim)
+
+include(GNUInstallDirs)
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bodyschema/scenarios
+        FILES_MATCHING PATTERN "*.toml")
