@@ -370,7 +370,7 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
   }
   const std::string name = fs::path(scenario.source).stem().string();
   print_table(name, mean_rows(results), scenario.steps, true, runs);
-  std::printf("clusters at the end: %zu   ", static_cast<std::size_t>(results.front().last.labels.empty() ? 0 : results.front().rows.back().clusters));
+  std::printf("first run: %u clusters at the end; ", static_cast<unsigned>(results.front().rows.empty() ? 0 : results.front().rows.back().clusters));
   print_counters(results.front());
   if (!out_dir.empty()) {
     write_outputs(out_dir, results, truth, scenario.sensor_count(), config.dims);
@@ -456,6 +456,9 @@ int main(int argc, char** argv) {
   replay_overrides.add_to(*replay);
 
   auto* list = app.add_subcommand("list", "list the scenarios");
+  // Global flags (--no-progress) may also follow the subcommand.
+  run->fallthrough();
+  replay->fallthrough();
 
   CLI11_PARSE(app, argc, argv);
   try {
