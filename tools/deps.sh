@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages a task needs, and only those that are missing.
-#   tools/deps.sh build sim        # groups: build sim bench arm can gpio
+#   tools/deps.sh build sim        # groups: build test sim arm can gpio
 # Idempotent: when every package is present it changes nothing and needs no network.
 set -euo pipefail
 
 declare -A GROUP=(
-  [build]="cmake ninja-build g++ make pkg-config libeigen3-dev libgtest-dev libgmock-dev"
-  [bench]="libbenchmark-dev valgrind"
+  [build]="cmake ninja-build g++ make pkg-config libeigen3-dev"
+  [test]="libgtest-dev libgmock-dev libbenchmark-dev valgrind"
   [sim]="libtomlplusplus-dev libcli11-dev python3 python3-matplotlib python3-numpy"
   [arm]="gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm"
   [can]="user-mode-linux can-utils iproute2 kmod python3-can python3-canmatrix tshark"

@@ -12,9 +12,10 @@ tools/deps.sh build sim
 
 out=${OUT:-out}
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake --preset host-release >/dev/null
-cmake --build --preset host-release -j "$jobs" --target bodyschema >/dev/null
-bin=build/host-release/firmware/host/bodyschema
+# Its own build tree without the test suite, so the main job needs no test packages.
+cmake --preset host-release -B build/run -DBODYSCHEMA_TESTS=OFF -DBODYSCHEMA_BENCHMARKS=OFF >/dev/null
+cmake --build build/run -j "$jobs" --target bodyschema >/dev/null
+bin=build/run/firmware/host/bodyschema
 
 # The main job: I-a (c).
 "$bin" run ia_avoid --out "$out/ia_avoid" "$@"
