@@ -41,11 +41,17 @@ UprightBox Quadruped::torso() const {
 }
 
 Quadruped::Frame Quadruped::head_frame() const {
+  // Trot: the body rolls once per stride (the diagonal leg pairs alternate), pitches and
+  // bobs twice per stride, and sways in yaw once per stride; the head rides on it.
   const double bob = walk_.bob_amplitude_m * std::sin(2.0 * gait_phase_rad_);
-  const Eigen::Matrix3d body_rotation = Eigen::AngleAxisd(body_yaw(), Vec3::UnitZ()).toRotationMatrix();
-  const double pitch = head_pitch_rad_ + walk_.gait_pitch_amplitude_rad * std::cos(2.0 * gait_phase_rad_);
+  const double body_pitch = walk_.gait_pitch_amplitude_rad * std::cos(2.0 * gait_phase_rad_);
+  const double body_roll = walk_.gait_roll_amplitude_rad * std::sin(gait_phase_rad_);
+  const Eigen::Matrix3d body_rotation = (Eigen::AngleAxisd(body_yaw(), Vec3::UnitZ()) *
+                                         Eigen::AngleAxisd(body_pitch, Vec3::UnitY()) *
+                                         Eigen::AngleAxisd(body_roll, Vec3::UnitX()))
+                                            .toRotationMatrix();
   const Eigen::Matrix3d head_rotation = (Eigen::AngleAxisd(head_yaw_rad_, Vec3::UnitZ()) *
-                                         Eigen::AngleAxisd(pitch, Vec3::UnitY()))
+                                         Eigen::AngleAxisd(head_pitch_rad_, Vec3::UnitY()))
                                             .toRotationMatrix();
   const Vec3 torso_centre{pose_.x_m, pose_.y_m, body_.torso_centre_height_m + bob};
   const Vec3 head_in_body = body_.neck_pivot_m + head_rotation * body_.head_offset_m;
@@ -62,14 +68,25 @@ void Quadruped::sensors(std::span<Vec3> positions_m, std::span<Vec3> normals) co
   }
 }
 
-bool Quadruped::blocked(const Vec2& point_m) const {
-  const double limit = world_->half_size_m;
-  if (std::abs(point_m.x()) > limit || std::abs(point_m.y()) > limit) return true;
+double Quadruped::avoid_sign(const Vec2& point_m) const {
+  // A box near the look-ahead point: turn away from it (its centre on the left of the
+  // heading means turn right). The arena edge: turn toward the centre.
+  const Vec2 f = pose_.forward();
   const double clearance = 0.5 * body_.torso_size_m.head<2>().norm();
   for (const UprightBox& box : world_->boxes) {
-    if (disc_overlaps(box, point_m, clearance)) return true;
+    if (disc_overlaps(box, point_m, clearance)) {
+      const Vec2 to_box = box.centre_m - pose_.position();
+      return f.x() * to_box.y() - f.y() * to_box.x() > 0.0 ? -1.0 : 1.0;
+    }
   }
-  return false;
+  const double limit = world_->half_size_m;
+  if (std::abs(point_m.x()) > limit || std::abs(point_m.y()) > limit) {
+    const Vec2 to_centre = -pose_.position();
+    const double cross = f.x() * to_centre.y() - f.y() * to_centre.x();
+    if (std::abs(cross) > 1e-3) return cross > 0.0 ? 1.0 : -1.0;
+    return turn_sign_;
+  }
+  return 0.0;
 }
 
 void Quadruped::advance() {
@@ -81,15 +98,18 @@ void Quadruped::advance() {
   --turn_hold_left_;
   const Vec2 ahead = pose_.position() + (walk_.wall_margin_m + 0.5 * body_.torso_size_m.x()) * pose_.forward();
   double turn = turn_rad_s_;
-  if (blocked(ahead)) {
-    const Vec2 f = pose_.forward();
-    const Vec2 to_centre = -pose_.position();
-    const double cross = f.x() * to_centre.y() - f.y() * to_centre.x();
-    if (std::abs(cross) > 1e-3) turn_sign_ = cross > 0.0 ? 1.0 : -1.0;
+  const double sign = avoid_sign(ahead);
+  if (sign != 0.0) {
+    // Keep the sense of an avoidance turn already under way: a box and a wall, or two
+    // boxes, asking for opposite senses would otherwise trap the walker between them.
+    if (!avoiding_) turn_sign_ = sign;
+    avoiding_ = true;
     turn = turn_sign_ * walk_.turn_rate_max_rad_s;
     // Keep turning this way once clear: a held turn the other way would chatter on
     // the edge of the margin.
     turn_rad_s_ = turn_sign_ * std::abs(turn_rad_s_);
+  } else {
+    avoiding_ = false;
   }
   const double mid_heading = pose_.heading_rad + 0.5 * turn * dt_s_;
   const Vec2 next = pose_.position() + walk_.walk_speed_mps * dt_s_ * Vec2{std::cos(mid_heading), std::sin(mid_heading)};

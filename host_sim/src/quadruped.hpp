@@ -1,18 +1,22 @@
 // Quadruped: the Aibo-like walker of experiment I-b.
 //
-// Body: the torso is an upright box (it blocks the head's lower-rear sensors from the
-// light, or from its reflection in the floor, when the light is behind); the head is a
-// ball on a neck pivot at the torso's front top.
+// Body: the torso is an upright box that blocks the head's lower-rear sensors from the
+// light, or from its reflection in the floor, when the light is behind (it stays
+// upright through the gait's few degrees of roll and pitch, which move only the head);
+// the head is a ball on a neck pivot at the torso's front top.
 // Legs are not modelled: they are below the head and cannot shadow it from a light
 // above.
 //
 // Motion, per step:
 //   path   walks forward at walk_speed; the turn rate is drawn with a magnitude in
 //          [min, max] and either sign and held for a random time, except when the point
-//          wall_margin ahead leaves the arena (or nears a box): then it turns toward the
-//          arena centre at the maximum rate, and keeps that sense once clear.
-//   gait   phase advances at gait_hz: the torso bobs (bob_amplitude, twice per stride)
-//          and sways in yaw (once per stride); the head nods with the gait (twice).
+//          wall_margin ahead leaves the arena or nears a box: then it turns at the
+//          maximum rate toward the arena centre (a wall) or away from the box, keeps
+//          that sense until the point is clear, and keeps it for its next held turn.
+//   gait   a trot, phase advancing at gait_hz: the body heaves (bob_amplitude) and
+//          pitches twice per stride, sways in yaw and rolls once per stride (the
+//          diagonal leg pairs alternate); the head rides on the body. Such small
+//          oscillations change all head sensors in phase: they carry no TDOA.
 //   head   looks around in sweeps: each new yaw (pitch) target lies across the middle
 //          of its range from the last one, at least halfway to the far end; yaw and
 //          pitch slew there at head_slew; a new target every [head_hold_min,
@@ -56,7 +60,8 @@ class Quadruped {
   };
   [[nodiscard]] Frame head_frame() const;
   [[nodiscard]] double body_yaw() const;
-  [[nodiscard]] bool blocked(const Vec2& point_m) const;
+  /// Turn sense (+1 left, -1 right) to avoid what lies at the look-ahead point, 0 if clear.
+  [[nodiscard]] double avoid_sign(const Vec2& point_m) const;
   std::uint64_t hold_steps(double min_s, double max_s);
 
   QuadrupedParameters body_;
@@ -68,6 +73,7 @@ class Quadruped {
   double turn_rad_s_ = 0.0;
   std::uint64_t turn_hold_left_ = 0;
   double turn_sign_ = 1.0;
+  bool avoiding_ = false;
   double gait_phase_rad_ = 0.0;
   double head_yaw_rad_ = 0.0;
   double head_pitch_rad_ = 0.0;

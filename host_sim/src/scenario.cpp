@@ -413,6 +413,8 @@ void read_motion(TableReader motion, MotionParameters& m, RobotType robot) {
           "gait_yaw_amplitude_deg", Range{0.0, 90.0}, rad_to_deg(w.gait_yaw_amplitude_rad)));
       w.gait_pitch_amplitude_rad = deg_to_rad(motion.number(
           "gait_pitch_amplitude_deg", Range{0.0, 90.0}, rad_to_deg(w.gait_pitch_amplitude_rad)));
+      w.gait_roll_amplitude_rad = deg_to_rad(motion.number(
+          "gait_roll_amplitude_deg", Range{0.0, 90.0}, rad_to_deg(w.gait_roll_amplitude_rad)));
       w.head_yaw_range_rad = deg_to_rad(
           motion.number("head_yaw_range_deg", Range{0.0, 180.0}, rad_to_deg(w.head_yaw_range_rad)));
       w.head_pitch_min_rad = deg_to_rad(
@@ -425,7 +427,7 @@ void read_motion(TableReader motion, MotionParameters& m, RobotType robot) {
       motion.finish(std::string(common) +
                     "walk_speed_mps, turn_rate_min_rad_s, turn_rate_max_rad_s, turn_hold_min_s, turn_hold_max_s, "
                     "wall_margin_m, gait_hz, bob_amplitude_m, gait_yaw_amplitude_deg, "
-                    "gait_pitch_amplitude_deg, head_yaw_range_deg, head_pitch_min_deg, "
+                    "gait_pitch_amplitude_deg, gait_roll_amplitude_deg, head_yaw_range_deg, head_pitch_min_deg, "
                     "head_pitch_max_deg, head_slew_rad_s, head_hold_min_s, head_hold_max_s");
       break;
     }

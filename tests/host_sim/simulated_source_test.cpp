@@ -398,6 +398,68 @@ TEST(QuadrupedMotion, HeadIsRigidAndTheTorsoShadowsIt) {
   EXPECT_LE(jaw_max_input, s.light.floor_reflectance + 1e-12);
 }
 
+TEST(QuadrupedMotion, TrotRollsTheHeadOncePerStride) {
+  // Head still, no turning: the head's attitude changes only with the gait, and its
+  // roll (the lateral tilt of the top sensor's normal) follows the stride.
+  Scenario s = load_scenario("ib_walk");
+  s.steps = 2000;
+  WalkMotion& w = s.motion.walk;
+  w.turn_rate_min_rad_s = w.turn_rate_max_rad_s = 0.0;
+  w.head_yaw_range_rad = 0.0;
+  w.head_pitch_min_rad = w.head_pitch_max_rad = 0.0;
+  w.gait_yaw_amplitude_rad = w.gait_pitch_amplitude_rad = 0.0;
+  SimulatedSource source(s, s.seed);
+  hal::SampleFrame frame;
+  double roll_max = -1.0;
+  double roll_min = 1.0;
+  std::vector<double> roll;
+  while (source.read(frame) == hal::ReadStatus::ok) {
+    const Vec3 top = source.last_world_normals()[0];  // sensor 0 on top of the head
+    const Vec2 f = source.last_body_pose(0).forward();
+    const double lateral = -f.y() * top.x() + f.x() * top.y();  // toward the robot's left
+    roll.push_back(std::asin(std::clamp(lateral, -1.0, 1.0)));
+    roll_max = std::max(roll_max, roll.back());
+    roll_min = std::min(roll_min, roll.back());
+  }
+  EXPECT_NEAR(roll_max, w.gait_roll_amplitude_rad, 1e-3);
+  EXPECT_NEAR(roll_min, -w.gait_roll_amplitude_rad, 1e-3);
+  const double period_samples = 1.0 / (w.gait_hz * s.step_us * 1e-6);
+  const auto lag = static_cast<std::size_t>(std::lround(period_samples));
+  double err = 0.0;
+  for (std::size_t t = lag; t < roll.size(); ++t) err = std::max(err, std::abs(roll[t] - roll[t - lag]));
+  EXPECT_LT(err, 0.1 * w.gait_roll_amplitude_rad);  // periodic with the stride
+}
+
+TEST(QuadrupedMotion, WalksAroundBoxesWithoutEnteringThem) {
+  Scenario s = load_scenario("ib_walk");
+  s.steps = 20000;
+  s.obstacles = {{Vec2{0.45, 0.25}, Vec2{0.20, 0.20}, 0.8, 0.0},
+                 {Vec2{-0.40, 0.45}, Vec2{0.30, 0.12}, 0.6, deg_to_rad(30.0)},
+                 {Vec2{-0.35, -0.45}, Vec2{0.15, 0.25}, 1.0, 0.0}};
+  s.motion.start_m = {0.0, 0.0};
+  std::vector<UprightBox> boxes;
+  for (const BoxObstacle& o : s.obstacles) {
+    boxes.push_back(UprightBox::make(o.centre_m, o.size_m, o.yaw_rad, 0.0, o.height_m));
+  }
+  SimulatedSource source(s, s.seed);
+  hal::SampleFrame frame;
+  double path_m = 0.0;
+  Vec2 last = s.motion.start_m;
+  std::uint64_t shadowed_frames = 0;
+  const double half_length = 0.5 * s.quadruped.torso_size_m.x();
+  while (source.read(frame) == hal::ReadStatus::ok) {
+    const Vec2 p = source.last_body_pose(0).position();
+    for (const UprightBox& box : boxes) ASSERT_FALSE(disc_overlaps(box, p, half_length));
+    ASSERT_TRUE(disc_inside_arena(0.5 * s.arena_size_m, p, half_length - 1e-9));
+    path_m += (p - last).norm();
+    last = p;
+    shadowed_frames += source.last_shadowed() != 0 ? 1 : 0;
+  }
+  // 320 s at 0.1 m/s is 32 m: it must not get trapped against a box for long.
+  EXPECT_GT(path_m, 0.8 * s.motion.walk.walk_speed_mps * s.steps * s.step_us * 1e-6);
+  EXPECT_GT(shadowed_frames, s.steps / 50);
+}
+
 // Golden outputs: every tenth frame of the first part of three scenarios, committed as
 // CSV, so that any change to the streams shows up in review as a diff. After an
 // intended change, regenerate with HOST_SIM_UPDATE_GOLDEN=1 and commit the new files.

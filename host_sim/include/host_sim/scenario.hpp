@@ -125,7 +125,8 @@ struct WalkMotion {
   double gait_hz = 1.5;                ///< stride frequency
   double bob_amplitude_m = 0.008;      ///< vertical, at twice the stride frequency
   double gait_yaw_amplitude_rad = deg_to_rad(2.0);    ///< at the stride frequency
-  double gait_pitch_amplitude_rad = deg_to_rad(2.0);  ///< at twice the stride frequency
+  double gait_pitch_amplitude_rad = deg_to_rad(2.0);  ///< body pitch, at twice the stride frequency
+  double gait_roll_amplitude_rad = 0.0;               ///< body roll, at the stride frequency
   double head_yaw_range_rad = deg_to_rad(80.0);       ///< targets in [-range, range]
   double head_pitch_min_rad = deg_to_rad(-30.0);      ///< + is nose down
   double head_pitch_max_rad = deg_to_rad(30.0);
