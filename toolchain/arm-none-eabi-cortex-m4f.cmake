@@ -29,7 +29,9 @@ set(BODYSCHEMA_ARM_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-
 # -fno-math-errno: sqrtf() becomes one VSQRT.F32 instead of a libm call that sets errno
 # (which drags in newlib's reentrancy struct and double-precision helpers). Results are
 # identical; nothing in the project reads errno after a math call.
-set(CMAKE_C_FLAGS_INIT "${BODYSCHEMA_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-math-errno")
+# -fstack-usage: every object gets a .su file with each function's frame size, for
+# tools/arm/stack_report.sh (the painted high-water mark is the measured total).
+set(CMAKE_C_FLAGS_INIT "${BODYSCHEMA_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-math-errno -fstack-usage")
 set(CMAKE_ASM_FLAGS_INIT "${BODYSCHEMA_ARM_CPU_FLAGS}")
 # No exceptions, no RTTI (they would pull in the unwinder and its heap use); no guard
 # variables for function-local statics (single core, constructed before interrupts are

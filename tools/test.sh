@@ -21,3 +21,15 @@ ctest --preset host-debug "${exclude[@]}" "$@"
 cmake --preset host-release >/dev/null
 cmake --build --preset host-release -j "$jobs"
 ctest --preset host-release "${exclude[@]}" "$@"
+# 3. Cortex-M4: both boards build, the QEMU image tests (label target) pass, and the
+#    image's schema equals the host build's bit for bit on recorded streams. Skipped
+#    only when a label subset was asked for (the arguments are ctest's).
+if [[ $# -eq 0 ]]; then
+  tools/deps.sh arm
+  cmake --preset arm-cortex-m4f >/dev/null
+  cmake --build --preset arm-cortex-m4f -j "$jobs"
+  ctest --preset arm-cortex-m4f
+  tools/arm/compare_host_target.sh
+else
+  echo "test.sh: Cortex-M4 build and QEMU tests not run (a ctest label subset was given)"
+fi

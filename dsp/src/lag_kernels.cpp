@@ -72,7 +72,8 @@ void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_
     std::int32_t acc = sums[l];
     const std::uint32_t* bl = b + (count - 1) + l;
     for (std::size_t k = 0; k < count; ++k) {
-      acc = __smlad(a[k], bl[-static_cast<std::ptrdiff_t>(k)], acc);
+      acc = __smlad(static_cast<std::int32_t>(a[k]),
+                    static_cast<std::int32_t>(bl[-static_cast<std::ptrdiff_t>(k)]), acc);
     }
     sums[l] = acc;
   }

@@ -1,7 +1,7 @@
 // bodyschema: the host build of the firmware, and its command-line front end.
 //
 //   bodyschema run SCENARIO [--steps N] [--seed S] [--runs N] [--record FILE] [--out DIR]
-//   bodyschema replay FILE [--truth FILE] [--period-us P] [--out DIR]
+//   bodyschema replay FILE [--truth FILE] [--period-us P] [--out DIR] [--dump FILE]
 //   bodyschema list
 //
 // Both run the same firmware::Application as every target: frames from a SampleSource
@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "app/application.hpp"
+#include "app/schema_text_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/replay/csv_replay_source.hpp"
 #include "host_sim/scenario.hpp"
@@ -115,10 +116,23 @@ struct RunResult {
   std::vector<std::pair<std::uint64_t, std::uint16_t>> true_clusters;  // (step, count)
 };
 
+/// A file as a firmware::TextOutput, for --dump: the same SchemaText the target images write.
+class FileText final : public firmware::TextOutput {
+ public:
+  explicit FileText(std::string path) : path_(std::move(path)) {}
+  bool begin() override { return (file_ = std::fopen(path_.c_str(), "w")) != nullptr; }
+  bool write(std::string_view t) override { return std::fwrite(t.data(), 1, t.size(), file_) == t.size(); }
+  bool end() override { return std::fclose(file_) == 0; }
+
+ private:
+  std::string path_;
+  std::FILE* file_ = nullptr;
+};
+
 RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config,
                    const std::vector<float>& truth, const std::set<std::uint64_t>& snapshot_steps,
                    std::uint64_t expected_steps, Progress& progress,
-                   const host_sim::SimulatedSource* sim) {
+                   const host_sim::SimulatedSource* sim, const std::string& dump = {}) {
   HostEstimator est(config);
   if (est.status() != dsp::Status::ok) {
     throw std::runtime_error(std::string("estimator configuration: ") + dsp::to_string(est.status()));
@@ -148,6 +162,13 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
                              std::to_string(config.sensor_count));
   }
   (void)app.publish();
+  if (!dump.empty()) {
+    const hal::SchemaSnapshot final_schema = firmware::snapshot_of(est.get(), source.stats(), app.last_frame().t_us);
+    FileText out(dump);
+    if (!firmware::write_schema_text(firmware::SchemaText(final_schema, est.get()), out)) {
+      throw std::runtime_error("cannot write the --dump file " + dump);
+    }
+  }
   progress.update(expected_steps);
   result.rows = sink.rows();
   result.snapshots = sink.snapshots();
@@ -380,7 +401,8 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
 }
 
 int cmd_replay(const std::string& file, const std::string& truth_file, std::uint32_t period_us,
-               const std::string& out_dir, const MethodOverrides& overrides, bool progress) {
+               const std::string& out_dir, const MethodOverrides& overrides, bool progress,
+               const std::string& dump) {
   hal::CsvReplaySource src;
   if (!src.open(file, period_us)) {
     std::cerr << "bodyschema: " << src.last_error() << "\n";
@@ -410,7 +432,7 @@ int cmd_replay(const std::string& file, const std::string& truth_file, std::uint
   }
   Progress bar(fs::path(file).filename().string(), 0, progress);
   std::vector<RunResult> results;
-  results.push_back(run_once(src, config, truth, default_snapshots(~0ULL), ~0ULL, bar, nullptr));
+  results.push_back(run_once(src, config, truth, default_snapshots(~0ULL), ~0ULL, bar, nullptr, dump));
   const std::string warnings = src.take_warnings();
   if (!warnings.empty()) std::cerr << warnings;
   print_table(fs::path(file).stem().string(), results.front().rows, results.front().counters.samples,
@@ -446,13 +468,14 @@ int main(int argc, char** argv) {
   run_overrides.add_to(*run);
 
   auto* replay = app.add_subcommand("replay", "run the estimator on a recorded stream");
-  std::string file, truth_file, replay_out;
+  std::string file, truth_file, replay_out, replay_dump;
   std::uint32_t period_us = 0;
   MethodOverrides replay_overrides;
   replay->add_option("file", file, "recorded stream: CSV t_us,s0,s1,...")->required();
   replay->add_option("--truth", truth_file, "true layout, CSV sensor,x_m,y_m[,z_m]: adds the error metrics");
   replay->add_option("--period-us", period_us, "sample period (default: from the first two rows)");
   replay->add_option("--out", replay_out, "directory for errors.csv, positions, matrices");
+  replay->add_option("--dump", replay_dump, "write the final schema as exact text (firmware/app/schema_text.hpp), as the target images do");
   replay_overrides.add_to(*replay);
 
   auto* list = app.add_subcommand("list", "list the scenarios");
@@ -463,7 +486,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run) return cmd_run(scenario, steps, seed, runs, record, out_dir, run_overrides, !no_progress);
-    if (*replay) return cmd_replay(file, truth_file, period_us, replay_out, replay_overrides, !no_progress);
+    if (*replay) return cmd_replay(file, truth_file, period_us, replay_out, replay_overrides, !no_progress, replay_dump);
     if (*list) {
       for (const auto& s : host_sim::list_scenarios()) std::cout << s << "\n";
       return 0;

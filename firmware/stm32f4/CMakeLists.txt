@@ -1,5 +1,6 @@
-# firmware/stm32f4: the image for the NUCLEO-F446RE. It only builds here (no emulator
-# models the STM32F446); flash it with e.g.
+# firmware/stm32f4: the firmware for the NUCLEO-F446RE (firmware::Application on 12 ADC
+# inputs, the paper's I-a; docs/FIRMWARE.md). It only builds here (no emulator models
+# the STM32F446); flash it with e.g.
 #   st-flash --format ihex write <dir>/firmware/stm32f4/bodyschema_fw_stm32f4.hex
 #   openocd -f board/st_nucleo_f4.cfg -c "program bodyschema_fw_stm32f4.elf verify reset exit"
 
@@ -9,9 +10,15 @@ if(NOT TARGET bodyschema::hal_stm32f4)
                    ${CMAKE_BINARY_DIR}/hal/stm32f4)
 endif()
 
+# Semihosting output for a debugger (openocd); the image checks that one is attached.
+if(NOT TARGET bodyschema::hal_semihost)
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../hal/semihost ${CMAKE_BINARY_DIR}/hal/semihost)
+endif()
+
 add_executable(bodyschema_fw_stm32f4 main.cpp)
 set_target_properties(bodyschema_fw_stm32f4 PROPERTIES SUFFIX .elf)
-target_link_libraries(bodyschema_fw_stm32f4 PRIVATE bodyschema::hal_stm32f4)
+target_link_libraries(bodyschema_fw_stm32f4 PRIVATE bodyschema::app bodyschema::hal_stm32f4
+                                                    bodyschema::hal_semihost)
 bodyschema_warnings(bodyschema_fw_stm32f4)
 # --gc-sections comes with the toolchain file (it pairs with -ffunction-sections there).
 set(_map $<TARGET_FILE_DIR:bodyschema_fw_stm32f4>/bodyschema_fw_stm32f4.map)

@@ -1,27 +1,138 @@
-// Bring-up image for the NUCLEO-F446RE: clock to 180 MHz, then blink LD2 (PA5) at 1 Hz
-// from the SysTick millisecond tick, sleeping between ticks. If the clock set-up fails
-// the core stays on the 16 MHz HSI and the LED blinks at 5 Hz instead, so the board
-// says which clock it runs on. Temporary: the application main loop replaces it.
+// The firmware for the NUCLEO-F446RE: the same firmware::Application main loop as the
+// host and QEMU builds, on the board's light sensors. AdcDmaSource scans 12 ADC inputs
+// every 64 ms (TIM2-triggered, DMA, docs/FIRMWARE.md for the wiring) into a
+// estimator with the paper's I-a configuration (n 12, w 60, T 90, K 10,
+// lambda 0.001). With a debugger attached (openocd with "arm semihosting enable") the
+// schema is printed as SchemaText every 1000 samples (64 s); without one nothing is
+// printed, because a semihosting call with no debugger would fault.
+//
+// At start-up the clock goes to 180 MHz and CAN1 runs a loopback self-test (silent
+// loopback: no transceiver or bus needed): a frame sent must come back unchanged.
+// LD2 (PA5) says how things stand:
+//   1 Hz blink     running, clock at 180 MHz
+//   5 Hz blink     running, but the clock stayed on the 16 MHz HSI
+//   two flashes    the CAN self-test failed (sampling still runs)
+//   on, steady     stopped: the estimator or the ADC could not start, or the source failed
+#include <array>
 #include <cstdint>
+#include <string_view>
 
+#include "app/application.hpp"
+#include "app/schema_text_sink.hpp"
+#include "dsp/body_schema_estimator.hpp"
+#include "hal/semihost/semihosting.hpp"
+#include "hal/stm32f4/adc_dma_source.hpp"
+#include "hal/stm32f4/bxcan.hpp"
 #include "hal/stm32f4/clock.hpp"
 #include "hal/stm32f4/output_pin.hpp"
+#include "hal/stm32f4/registers.hpp"
 #include "hal/stm32f4/systick.hpp"
 
+namespace {
+
 namespace board = bodyschema::hal::stm32f4;
+namespace dsp = bodyschema::dsp;
+namespace fw = bodyschema::firmware;
+namespace hal = bodyschema::hal;
+namespace semihost = bodyschema::hal::semihost;
+
+constexpr dsp::EstimatorConfig kConfig{};  // the paper's I-a
+constexpr std::uint32_t kPeriodUs = 64'000;
+constexpr std::size_t kFramesPerHalf = 8;  // an interrupt every 8 frames (0.5 s)
+constexpr std::uint32_t kPublishEvery = 1000;
+
+// Everything lives in .bss: the estimator's state, the DMA buffer, the CAN queue. (Not
+// a StaticBodySchemaEstimator: as one object with non-zero members it would be placed
+// in .data, 63 KB of flash copied at every reset.)
+static_assert(dsp::validate(kConfig) == dsp::Status::ok);
+alignas(dsp::kArenaAlignment) std::array<std::byte, dsp::BodySchemaEstimator::required_bytes(kConfig)> g_arena;
+dsp::BodySchemaEstimator g_estimator;
+std::array<std::uint16_t, board::DmaFrameRing::buffer_codes(kFramesPerHalf, kConfig.sensor_count)>
+    g_dma_buffer;
+board::AdcDmaSource g_source;
+board::Bxcan g_can;
+
+bool debugger_attached() { return (board::mmio32(board::core::kDhcsr) & 1U) != 0; }
+
+/// The debugger's console through semihosting, or nowhere without a debugger.
+class DebugConsole final : public fw::TextOutput {
+ public:
+  bool begin() override { return true; }
+  bool write(std::string_view text) override {
+    if (debugger_attached()) semihost::write(text);
+    return true;
+  }
+  bool end() override { return true; }
+};
+
+void say(std::string_view text) {
+  if (!debugger_attached()) return;
+  semihost::write("bodyschema nucleo-f446re: ");
+  semihost::write_line(text);
+}
+
+/// Loopback self-test of CAN1: one frame out, the same frame back.
+bool can_self_test(std::uint32_t pclk1_hz) {
+  board::Bxcan::Config config;
+  config.loopback = true;
+  config.silent = true;
+  if (!g_can.start(config, pclk1_hz)) return false;
+  bodyschema::hal::can::CanFrame out;
+  out.id = 0x123;
+  out.len = 8;
+  for (std::uint8_t k = 0; k < 8; ++k) out.data[k] = static_cast<std::uint8_t>(0xA0 + k);
+  if (g_can.send(out) != board::Bxcan::SendStatus::ok) return false;
+  const std::uint32_t start = board::systick::milliseconds();
+  bodyschema::hal::can::CanFrame in;
+  while (!g_can.receive(in)) {
+    if (board::systick::milliseconds() - start > 100) return false;
+  }
+  return in.id == out.id && in.len == out.len && in.data == out.data && !in.extended();
+}
+
+[[noreturn]] void stop_with_led_on(const board::OutputPin& led, std::string_view why) {
+  say(why);
+  led.set();
+  for (;;) asm volatile("wfi");
+}
+
+}  // namespace
 
 int main() {
   const std::uint32_t hclk_hz = board::configure_180mhz();
   board::systick::start_1khz(hclk_hz);
+  const board::BusClocks clocks = board::bus_clocks(hclk_hz);
+  const board::OutputPin led(board::kLed2Port, board::kLed2Pin);
   const std::uint32_t half_period_ms = hclk_hz == board::kMaxSysclkHz ? 500U : 100U;
 
-  const board::OutputPin led(board::kLed2Port, board::kLed2Pin);
+  const bool can_ok = can_self_test(clocks.pclk1_hz);
+  say(can_ok ? "CAN1 loopback self-test passed" : "CAN1 loopback self-test FAILED");
+
+  if (g_estimator.init(kConfig, g_arena) != dsp::Status::ok) stop_with_led_on(led, "estimator init failed");
+  if (!g_source.start(board::kNucleoChannels, g_dma_buffer, kFramesPerHalf, kPeriodUs,
+                      clocks.apb1_timer_hz)) {
+    stop_with_led_on(led, g_source.last_error());
+  }
+  DebugConsole console;
+  fw::SchemaTextSink sink(console, g_estimator);
+  fw::AppConfig app_config;
+  app_config.publish_every = kPublishEvery;
+  fw::Application app(g_source, sink, g_estimator, app_config);
+  say("sampling 12 sensors every 64 ms");
+
   std::uint32_t last_toggle_ms = board::systick::milliseconds();
+  std::uint32_t blink = 0;
   for (;;) {
-    asm volatile("wfi");  // the next SysTick interrupt wakes the core
+    const std::uint64_t before = g_estimator.counters().samples;
+    if (!app.step()) stop_with_led_on(led, g_source.last_error());
+    if (g_estimator.counters().samples != before) continue;  // drain what is ready first
+    asm volatile("wfi");  // the next DMA half or SysTick interrupt wakes the core
     if (board::systick::milliseconds() - last_toggle_ms >= half_period_ms) {
       last_toggle_ms += half_period_ms;
-      led.toggle();
+      ++blink;
+      // A failed CAN self-test: two short flashes every 2 s instead of the blink.
+      const bool on = can_ok ? (blink % 2U) == 1U : (blink % 4U == 1U || blink % 4U == 3U) && (blink / 4U) % 2U == 0U;
+      on ? led.set() : led.clear();
     }
   }
 }

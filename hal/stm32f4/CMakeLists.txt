@@ -1,7 +1,12 @@
 # hal/stm32f4: board support for the NUCLEO-F446RE (STM32F446RE, Cortex-M4F, 180 MHz):
-# start-up code, linker script, clock tree, GPIO output and a millisecond SysTick,
-# register-level with no vendor headers (registers.hpp cites RM0390). Builds only; no
-# emulator here runs an STM32F446.
+# start-up code, linker script, clock tree, GPIO output, a millisecond SysTick, and the
+# drivers AdcDmaSource (timer-triggered ADC scans by DMA, a SampleSource) and Bxcan
+# (CAN1), register-level with no vendor headers (registers.hpp cites RM0390). Their
+# hardware-free logic is the portable logic/ library, tested on the host (tests/target).
+# Builds only; no emulator here runs an STM32F446.
+if(NOT TARGET bodyschema::stm32f4_logic)
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/logic ${CMAKE_BINARY_DIR}/hal/stm32f4/logic)
+endif()
 #
 # OBJECT library so that the vector table is always linked in; --gc-sections (from the
 # toolchain file) removes what an image does not use.
@@ -10,11 +15,13 @@ add_library(bodyschema_hal_stm32f4 OBJECT
   src/clock.cpp
   src/output_pin.cpp
   src/systick.cpp
+  src/adc_dma_source.cpp
+  src/bxcan.cpp
   src/libc_stubs.cpp
 )
 add_library(bodyschema::hal_stm32f4 ALIAS bodyschema_hal_stm32f4)
 target_include_directories(bodyschema_hal_stm32f4 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(bodyschema_hal_stm32f4 PUBLIC bodyschema::hal)
+target_link_libraries(bodyschema_hal_stm32f4 PUBLIC bodyschema::hal bodyschema::stm32f4_logic)
 target_compile_features(bodyschema_hal_stm32f4 PUBLIC cxx_std_20)
 bodyschema_warnings(bodyschema_hal_stm32f4)
 

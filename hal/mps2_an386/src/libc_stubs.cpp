@@ -3,15 +3,15 @@
 #include <cstdint>
 
 #include "hal/mps2_an386/board.hpp"
-#include "hal/mps2_an386/semihosting.hpp"
-#include "hal/mps2_an386/text_line.hpp"
+#include "hal/semihost/semihosting.hpp"
+#include "hal/semihost/text_line.hpp"
 
 namespace {
 
 [[noreturn]] void fail(const char* what) {
   namespace board = bodyschema::hal::mps2_an386;
-  board::semihosting::write_line(what);
-  board::semihosting::exit(board::kExitCodeFault);
+  bodyschema::hal::semihost::write_line(what);
+  bodyschema::hal::semihost::exit(board::kExitCodeFault);
 }
 
 }  // namespace
@@ -27,7 +27,7 @@ int atexit(void (*)()) { return 0; }
 // newlib's assert() calls this; report where instead of printing through stdio.
 [[noreturn]] void __assert_func(const char* file, int line, const char* function,
                                 const char* expression) {
-  bodyschema::hal::mps2_an386::TextLine<200> text;
+  bodyschema::hal::semihost::TextLine<200> text;
   text << "assertion failed: " << (expression != nullptr ? expression : "?") << " at "
        << (file != nullptr ? file : "?") << ':' << line << " in "
        << (function != nullptr ? function : "?");

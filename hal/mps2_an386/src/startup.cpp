@@ -4,8 +4,8 @@
 #include <cstdint>
 
 #include "hal/mps2_an386/board.hpp"
-#include "hal/mps2_an386/semihosting.hpp"
-#include "hal/mps2_an386/text_line.hpp"
+#include "hal/semihost/semihosting.hpp"
+#include "hal/semihost/text_line.hpp"
 
 using Handler = void (*)();
 
@@ -41,14 +41,18 @@ BODYSCHEMA_WEAK_HANDLER(SVC_Handler);
 BODYSCHEMA_WEAK_HANDLER(DebugMon_Handler);
 BODYSCHEMA_WEAK_HANDLER(PendSV_Handler);
 BODYSCHEMA_WEAK_HANDLER(SysTick_Handler);
+BODYSCHEMA_WEAK_HANDLER(TIMER0_IRQHandler);  // IRQ 8, CMSDK APB timer 0 (pc_sampler.cpp)
+BODYSCHEMA_WEAK_HANDLER(TIMER1_IRQHandler);  // IRQ 9, CMSDK APB timer 1
 #undef BODYSCHEMA_WEAK_HANDLER
 }
 
 namespace {
 
 // AN386 has 32 external interrupts (QEMU hw/arm/mps2.c: num-irq = 32): UARTs, timers,
-// ethernet. None is used yet; all go to the default handler.
+// ethernet. Only the two CMSDK timers have named handlers; the rest go to the default.
 constexpr std::size_t kExternalInterrupts = 32;
+constexpr std::size_t kTimer0Irq = 8;
+constexpr std::size_t kTimer1Irq = 9;
 
 struct VectorTable {
   const void* initial_stack_pointer;
@@ -59,6 +63,8 @@ struct VectorTable {
 constexpr std::array<Handler, kExternalInterrupts> unhandled_interrupts() {
   std::array<Handler, kExternalInterrupts> irqs{};
   irqs.fill(bodyschema_default_handler);
+  irqs[kTimer0Irq] = TIMER0_IRQHandler;
+  irqs[kTimer1Irq] = TIMER1_IRQHandler;
   return irqs;
 }
 
@@ -128,7 +134,7 @@ extern "C" void bodyschema_reset_init() {
 }
 
 extern "C" void bodyschema_exit_from_main(int code) {
-  bodyschema::hal::mps2_an386::semihosting::exit(code);
+  bodyschema::hal::semihost::exit(code);
 }
 
 // HardFault (every fault escalates to it unless MemManage/BusFault/UsageFault are
@@ -146,13 +152,13 @@ extern "C" __attribute__((naked)) void bodyschema_default_handler() noexcept {
 
 extern "C" void bodyschema_fault_report(const std::uint32_t* frame, std::uint32_t exc_return) {
   namespace board = bodyschema::hal::mps2_an386;
-  using board::hex;
+  using bodyschema::hal::semihost::hex;
   using board::mmio32;
   std::uint32_t ipsr;
   asm volatile("mrs %0, ipsr" : "=r"(ipsr));
   const std::uint32_t exception = ipsr & 0x1FFU;
 
-  board::TextLine<160> line;
+  bodyschema::hal::semihost::TextLine<160> line;
   if (exception == 3) {
     line << "HardFault";
   } else {
@@ -164,6 +170,6 @@ extern "C" void bodyschema_fault_report(const std::uint32_t* frame, std::uint32_
        << " cfsr " << hex(mmio32(board::scb::kCfsr)) << " hfsr " << hex(mmio32(board::scb::kHfsr))
        << " mmfar " << hex(mmio32(board::scb::kMmfar)) << " bfar " << hex(mmio32(board::scb::kBfar))
        << " exc_return " << hex(exc_return);
-  board::semihosting::write_line(line.view());
-  board::semihosting::exit(board::kExitCodeFault);
+  bodyschema::hal::semihost::write_line(line.view());
+  bodyschema::hal::semihost::exit(board::kExitCodeFault);
 }

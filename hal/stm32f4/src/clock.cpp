@@ -62,4 +62,19 @@ std::uint32_t configure_180mhz() {
   return kHsiHz;
 }
 
+BusClocks bus_clocks(std::uint32_t hclk_hz) {
+  // PPREx: 0xx = /1, 100 = /2, 101 = /4, 110 = /8, 111 = /16.
+  const auto divider = [](std::uint32_t field) { return field < 4 ? 1U : 1U << (field - 3U); };
+  const std::uint32_t cfgr = mmio32(rcc::kCfgr);
+  const std::uint32_t d1 = divider((cfgr >> 10) & 7U);
+  const std::uint32_t d2 = divider((cfgr >> 13) & 7U);
+  BusClocks c{};
+  c.hclk_hz = hclk_hz;
+  c.pclk1_hz = hclk_hz / d1;
+  c.pclk2_hz = hclk_hz / d2;
+  c.apb1_timer_hz = d1 == 1 ? c.pclk1_hz : 2 * c.pclk1_hz;
+  c.apb2_timer_hz = d2 == 1 ? c.pclk2_hz : 2 * c.pclk2_hz;
+  return c;
+}
+
 }  // namespace bodyschema::hal::stm32f4

@@ -2,9 +2,9 @@
 //
 // Cortex-M4 with FPv4-SP at 25 MHz (QEMU's SYSCLK for every MPS2 image), 4 MB of code
 // memory at 0x00000000 and 4 MB of RAM at 0x20000000 (see mps2_an386.ld). Output goes
-// through Arm semihosting (semihosting.hpp), so the image only runs under QEMU with
-// -semihosting-config enable=on,target=native (tools/arm/qemu-run.sh), or under a
-// debugger that implements semihosting.
+// through Arm semihosting (hal/semihost/semihosting.hpp), so the image only runs under
+// QEMU with -semihosting-config enable=on,target=native (tools/arm/qemu-run.sh), or
+// under a debugger that implements semihosting.
 //
 // Start-up (src/startup.cpp), in order: enable the FPU (CPACR, before any floating-point
 // instruction), paint the stack (stack_usage.hpp), copy .data, zero .bss, run static

@@ -27,4 +27,16 @@ inline constexpr std::uint32_t kMaxSysclkHz = 180'000'000;
 /// before any peripheral is clocked.
 std::uint32_t configure_180mhz();
 
+/// The bus and timer clocks that follow from `hclk_hz` and the APB prescalers actually
+/// set in RCC_CFGR (RM0390 6.2: a timer on an APB with a prescaler other than 1 runs at
+/// twice that bus clock). At 180 MHz: PCLK1 45, PCLK2 90, APB1 and APB2 timers 90/180 MHz.
+struct BusClocks {
+  std::uint32_t hclk_hz;
+  std::uint32_t pclk1_hz;
+  std::uint32_t pclk2_hz;
+  std::uint32_t apb1_timer_hz;
+  std::uint32_t apb2_timer_hz;
+};
+[[nodiscard]] BusClocks bus_clocks(std::uint32_t hclk_hz);
+
 }  // namespace bodyschema::hal::stm32f4

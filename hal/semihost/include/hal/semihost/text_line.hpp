@@ -3,12 +3,13 @@
 //
 //   TextLine<80> line;
 //   line << "ticks " << ticks << ", sum " << fixed(sum, 4) << ", reg " << hex(value);
-//   semihosting::write_line(line.view());
+//   semihost::write_line(line.view());
 //
 // TextWriter is the capacity-erased view that does the formatting, so the code is not
 // instantiated per capacity. Output that does not fit is cut off and truncated() is set.
 // Memory: N + 1 bytes plus three words; no heap. Interrupt-safe on distinct objects.
 // Cost: O(characters written); floats use single-precision arithmetic only.
+// Portable (no Arm code): it builds for the host too, for the tests.
 #pragma once
 
 #include <array>
@@ -18,7 +19,7 @@
 #include <string_view>
 #include <type_traits>
 
-namespace bodyschema::hal::mps2_an386 {
+namespace bodyschema::hal::semihost {
 
 /// Unsigned value printed in hex, "0x" and `digits` digits (1..16).
 struct Hex {
@@ -88,4 +89,4 @@ class TextLine : private detail::TextStorage<Capacity>, public TextWriter {
   TextLine() : detail::TextStorage<Capacity>{}, TextWriter(this->chars) {}
 };
 
-}  // namespace bodyschema::hal::mps2_an386
+}  // namespace bodyschema::hal::semihost

@@ -1,5 +1,7 @@
 // Arm semihosting: console output, host files, the command line and the exit status,
 // through the debugger or QEMU (Arm "Semihosting for AArch32 and AArch64", v2.0).
+// Any Cortex-M: QEMU's mps2-an386 (-semihosting-config enable=on), or a board under
+// openocd ("arm semihosting enable"). Builds for Arm targets only (BKPT 0xAB).
 //
 // Each call is one BKPT 0xAB trap; the host does the work while the guest is stopped, so
 // a call costs microseconds of host time but almost nothing in guest instructions (one
@@ -13,7 +15,7 @@
 #include <span>
 #include <string_view>
 
-namespace bodyschema::hal::mps2_an386::semihosting {
+namespace bodyschema::hal::semihost {
 
 /// Operation numbers (semihosting spec, section 6).
 enum class Operation : std::uint32_t {
@@ -23,6 +25,7 @@ enum class Operation : std::uint32_t {
   write0 = 0x04,
   write = 0x05,
   read = 0x06,
+  seek = 0x0A,
   flen = 0x0C,
   clock = 0x10,
   error_number = 0x13,
@@ -65,6 +68,8 @@ int close(int handle);
 std::size_t write(int handle, std::span<const std::byte> data);
 /// Returns the bytes read, 0 at end of file, or -1 on error.
 [[nodiscard]] std::int32_t read(int handle, std::span<std::byte> buffer);
+/// Moves the file position to `offset` bytes from the start; returns 0, or -1.
+int seek(int handle, std::uint32_t offset);
 /// Length of an open file in bytes, or -1.
 [[nodiscard]] std::int32_t file_length(int handle);
 
@@ -97,14 +102,15 @@ class File {
   [[nodiscard]] int handle() const { return handle_; }
   [[nodiscard]] std::int32_t length() const { return file_length(handle_); }
   [[nodiscard]] std::int32_t read(std::span<std::byte> buffer) const {
-    return semihosting::read(handle_, buffer);
+    return semihost::read(handle_, buffer);
   }
   std::size_t write(std::span<const std::byte> data) const {
-    return semihosting::write(handle_, data);
+    return semihost::write(handle_, data);
   }
+  [[nodiscard]] bool seek(std::uint32_t offset) const { return semihost::seek(handle_, offset) == 0; }
 
  private:
   int handle_;
 };
 
-}  // namespace bodyschema::hal::mps2_an386::semihosting
+}  // namespace bodyschema::hal::semihost

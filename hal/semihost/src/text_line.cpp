@@ -1,9 +1,9 @@
-#include "hal/mps2_an386/text_line.hpp"
+#include "hal/semihost/text_line.hpp"
 
 #include <algorithm>
 #include <limits>
 
-namespace bodyschema::hal::mps2_an386 {
+namespace bodyschema::hal::semihost {
 
 TextWriter::TextWriter(std::span<char> storage) : storage_(storage) { clear(); }
 
@@ -105,4 +105,4 @@ TextWriter& TextWriter::operator<<(Fixed value) {
   return *this;
 }
 
-}  // namespace bodyschema::hal::mps2_an386
+}  // namespace bodyschema::hal::semihost

@@ -1,9 +1,9 @@
-#include "hal/mps2_an386/semihosting.hpp"
+#include "hal/semihost/semihosting.hpp"
 
 #include <algorithm>
 #include <array>
 
-namespace bodyschema::hal::mps2_an386::semihosting {
+namespace bodyschema::hal::semihost {
 
 std::int32_t call(Operation operation, std::uintptr_t argument) {
   std::int32_t result;
@@ -83,6 +83,12 @@ std::int32_t read(int handle, std::span<std::byte> buffer) {
   return static_cast<std::int32_t>(buffer.size() - static_cast<std::size_t>(not_read));
 }
 
+int seek(int handle, std::uint32_t offset) {
+  const std::array<std::uint32_t, 2> block = {static_cast<std::uint32_t>(handle), offset};
+  // 0 on success, a negative value on error.
+  return call_with_block(Operation::seek, block.data()) == 0 ? 0 : -1;
+}
+
 std::int32_t file_length(int handle) {
   const std::array<std::uint32_t, 1> block = {static_cast<std::uint32_t>(handle)};
   return call_with_block(Operation::flen, block.data());
@@ -112,4 +118,4 @@ void exit(int code) {
   }
 }
 
-}  // namespace bodyschema::hal::mps2_an386::semihosting
+}  // namespace bodyschema::hal::semihost

@@ -1,0 +1,130 @@
+// CsvStreamSource: a recorded stream of ADC codes as a SampleSource, parsed with fixed
+// buffers (no heap, no stdio) from a ByteReader: a host file read through semihosting on
+// the MCU, a memory buffer on the host tests.
+//
+// The format is the one `bodyschema run --record FILE` writes and `bodyschema replay`
+// reads (hal/replay/csv_replay_source.hpp):
+//
+//   t_us,s0,s1,...,s{n-1}
+//   0,2048,1999,...
+//   64000,2051,,...          <- an empty field is a missing sample
+//
+// and every rule is that reader's, so the host and the target hand the estimator the
+// same frames and the same counters (tests/target/csv_stream_source_test.cpp replays
+// files through both and compares them frame by frame):
+//   - the sample period is given, or taken from the first two well-formed rows;
+//   - a row whose t_us jumps by more than 1.5 periods is a gap: the missing instants
+//     are delivered as frames with every sensor missing and counted in stats().gaps;
+//   - a malformed row (wrong field count, not an integer, code above full scale, time
+//     not after the previous row, line longer than the line buffer) is skipped and
+//     counted in stats().malformed; last_error() names the line and the problem.
+// Missing samples are counted when their row is parsed (as the host reader does).
+//
+// Why CSV on the MCU and not a binary converted on the host: one recording serves both
+// builds, nothing has to be regenerated when the simulator changes, and parsing a
+// 12-code row costs ~3,600 instructions (semihosting reads included; tools/arm/profile.sh)
+// against ~197,000 for the estimator's push at I-a.
+//
+// Memory: the caller's line buffer (longest accepted line, in characters) and read
+// buffer, plus ~450 bytes of state (a frame of lookahead, the last message).
+// StaticCsvStreamSource<L, R> owns both: L = 512 holds t_us and 64 codes of up to 5
+// characters each with room to spare. Cost per frame: O(line length) plus one read()
+// per R bytes. Not interrupt-safe.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "hal/sample_source.hpp"
+#include "hal/semihost/byte_reader.hpp"
+
+namespace bodyschema::hal::semihost {
+
+class CsvStreamSource : public SampleSource {
+ public:
+  /// Longest gap filled with missing frames; a longer one ends the stream with an error.
+  static constexpr std::uint64_t kMaxGapFrames = 1'000'000;
+  /// last_error() holds at most this many characters.
+  static constexpr std::size_t kErrorChars = 159;
+
+  /// `line_buffer` bounds the accepted line length (line_buffer.size() characters, no
+  /// terminator needed); `read_buffer` is the unit of reader reads. Neither may be empty.
+  CsvStreamSource(std::span<char> line_buffer, std::span<std::byte> read_buffer);
+  ~CsvStreamSource() = default;
+
+  /// Reads the header from `reader` (positioned at the start). `name` (kept by pointer,
+  /// may be null) prefixes messages. period_us = 0: infer it from the first two rows.
+  /// Returns false with last_error() set when the stream cannot be used at all.
+  bool open(ByteReader& reader, const char* name, std::uint32_t period_us = 0,
+            std::uint8_t adc_bits = 12);
+
+  [[nodiscard]] std::uint16_t sensor_count() const override { return sensors_; }
+  [[nodiscard]] std::uint32_t sample_period_us() const override { return period_us_; }
+  [[nodiscard]] std::uint8_t adc_bits() const override { return bits_; }
+  ReadStatus read(SampleFrame& out) override;
+  [[nodiscard]] const SourceStats& stats() const override { return stats_; }
+  [[nodiscard]] const char* last_error() const override { return error_.data(); }
+
+  /// Messages written to last_error() so far (skipped rows, gaps); the caller may print
+  /// last_error() whenever this changes.
+  [[nodiscard]] std::uint64_t message_count() const { return messages_; }
+  /// Line number of the last line read (the header is line 1).
+  [[nodiscard]] std::uint64_t line_number() const { return line_; }
+
+ private:
+  enum class Line : std::uint8_t { ok, too_long, end, error };
+  enum class Row : std::uint8_t { ok, skip, end, fatal };
+
+  Line next_line();
+  Row next_row(std::uint64_t& t_us, SampleFrame& frame);
+  bool rewind_to(std::uint32_t offset);
+  template <typename... Parts>
+  void message(const Parts&... parts);
+
+  std::span<char> line_buf_;
+  std::span<std::byte> read_buf_;
+  std::size_t line_length_ = 0;
+  std::size_t read_pos_ = 0;     // next unread byte in read_buf_
+  std::size_t read_end_ = 0;     // bytes valid in read_buf_
+  std::uint32_t offset_ = 0;     // stream offset of read_buf_[read_pos_]
+  ByteReader* reader_ = nullptr;
+  const char* name_ = nullptr;
+  std::array<char, kErrorChars + 1> error_{};
+  std::uint64_t messages_ = 0;
+  std::uint64_t line_ = 0;
+  std::uint16_t sensors_ = 0;
+  std::uint8_t bits_ = 12;
+  std::uint32_t period_us_ = 0;
+  SourceStats stats_{};
+  // Lookahead: a parsed row waiting behind gap frames.
+  bool have_pending_ = false;
+  bool started_ = false;
+  SampleFrame pending_{};
+  std::uint64_t next_t_us_ = 0;  // expected time of the next frame
+  std::uint64_t gap_left_ = 0;   // missing frames still to deliver before pending_
+};
+
+namespace detail {
+// Base-from-member: the buffers exist before CsvStreamSource is given views of them.
+template <std::size_t LineChars, std::size_t ReadBytes>
+struct CsvStreamBuffers {
+  std::array<char, LineChars> line_chars{};
+  std::array<std::byte, ReadBytes> read_bytes{};
+};
+}  // namespace detail
+
+/// A CsvStreamSource that owns its buffers: lines of up to LineChars characters, reads
+/// of ReadBytes bytes. Memory: LineChars + ReadBytes + sizeof(CsvStreamSource).
+template <std::size_t LineChars = 512, std::size_t ReadBytes = 256>
+class StaticCsvStreamSource : private detail::CsvStreamBuffers<LineChars, ReadBytes>,
+                              public CsvStreamSource {
+ public:
+  static_assert(LineChars >= 16 && ReadBytes >= 1, "buffers too small for any row");
+  StaticCsvStreamSource()
+      : detail::CsvStreamBuffers<LineChars, ReadBytes>{},
+        CsvStreamSource(this->line_chars, this->read_bytes) {}
+};
+
+}  // namespace bodyschema::hal::semihost

@@ -1,0 +1,151 @@
+// DmaFrameRing: the DMA half-buffer bookkeeping of AdcDmaSource, driven by a simulated
+// DMA. Every frame must come out in order, either with exactly the codes the DMA wrote
+// or (when the main loop fell behind) marked missing and counted, never with codes of
+// another frame.
+#include "hal/stm32f4/dma_frame_ring.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+#include "support/allocation_counter.hpp"
+
+namespace bodyschema::hal::stm32f4 {
+namespace {
+
+using State = DmaFrameRing::FrameState;
+
+// The code the DMA writes for sensor s of frame f: unique per frame modulo 4096.
+std::uint16_t code_of(std::uint64_t f, std::size_t s) {
+  return static_cast<std::uint16_t>((f * 13 + s * 331) % 4096);
+}
+
+// A circular DMA over the buffer: write_frame() fills the next slot, and after each
+// half it "interrupts" (on_half_complete).
+class FakeDma {
+ public:
+  FakeDma(std::vector<std::uint16_t>& buffer, DmaFrameRing& ring, std::size_t per_half, std::size_t n)
+      : buffer_(buffer), ring_(ring), per_half_(per_half), n_(n) {}
+  void write_frame() {
+    const std::size_t slot = static_cast<std::size_t>(frame_ % (2 * per_half_));
+    for (std::size_t s = 0; s < n_; ++s) buffer_[slot * n_ + s] = code_of(frame_, s);
+    ++frame_;
+    if (frame_ % per_half_ == 0) ring_.on_half_complete();
+  }
+  std::uint64_t frames() const { return frame_; }
+
+ private:
+  std::vector<std::uint16_t>& buffer_;
+  DmaFrameRing& ring_;
+  std::size_t per_half_;
+  std::size_t n_;
+  std::uint64_t frame_ = 0;
+};
+
+TEST(DmaFrameRing, ClassifiesFramesByTheHalfTheDmaIsIn) {
+  constexpr std::size_t F = 4;
+  EXPECT_EQ(DmaFrameRing::classify(0, 0, F), State::pending);
+  EXPECT_EQ(DmaFrameRing::classify(3, 0, F), State::pending);
+  EXPECT_EQ(DmaFrameRing::classify(0, 1, F), State::ready);   // half 0 done, DMA in half 1
+  EXPECT_EQ(DmaFrameRing::classify(3, 1, F), State::ready);
+  EXPECT_EQ(DmaFrameRing::classify(4, 1, F), State::pending);
+  EXPECT_EQ(DmaFrameRing::classify(0, 2, F), State::lost);    // DMA back in half 0
+  EXPECT_EQ(DmaFrameRing::classify(4, 2, F), State::ready);
+  EXPECT_EQ(DmaFrameRing::classify(7, 9, F), State::lost);
+  EXPECT_EQ(DmaFrameRing::classify(32, 9, F), State::ready);
+}
+
+TEST(DmaFrameRing, RefusesBadSizes) {
+  std::vector<std::uint16_t> buffer(2 * 4 * 3);
+  DmaFrameRing ring;
+  EXPECT_FALSE(ring.init(buffer, 0, 3, 1000));
+  EXPECT_FALSE(ring.init(buffer, 4, 0, 1000));
+  EXPECT_FALSE(ring.init(buffer, 4, 65, 1000));
+  EXPECT_FALSE(ring.init(buffer, 4, 3, 0));
+  EXPECT_FALSE(ring.init(std::span(buffer).first(23), 4, 3, 1000));
+  EXPECT_TRUE(ring.init(buffer, 4, 3, 1000));
+  SampleFrame f;
+  EXPECT_EQ(DmaFrameRing{}.read(f), ReadStatus::error);
+}
+
+TEST(DmaFrameRing, AReaderThatKeepsUpGetsEveryFrameExactly) {
+  constexpr std::size_t F = 8, n = 12;
+  std::vector<std::uint16_t> buffer(DmaFrameRing::buffer_codes(F, n));
+  DmaFrameRing ring;
+  ASSERT_TRUE(ring.init(buffer, F, n, 64000));
+  FakeDma dma(buffer, ring, F, n);
+  SampleFrame f;
+  std::uint64_t expected = 0;
+  const test::AllocationScope scope;
+  for (int round = 0; round < 500; ++round) {
+    EXPECT_EQ(ring.read(f), expected < F * (dma.frames() / F) ? ReadStatus::ok : ReadStatus::no_data_yet);
+    for (std::size_t k = 0; k < F; ++k) dma.write_frame();  // one half per round
+    while (ring.read(f) == ReadStatus::ok) {
+      ASSERT_EQ(f.t_us, expected * 64000);
+      ASSERT_EQ(f.missing, 0U);
+      ASSERT_EQ(f.sensor_count, n);
+      for (std::size_t s = 0; s < n; ++s) ASSERT_EQ(f.codes[s], code_of(expected, s));
+      ++expected;
+    }
+  }
+  EXPECT_EQ(scope.allocations(), 0U);
+  EXPECT_EQ(expected, 500U * F);
+  EXPECT_EQ(ring.stats().frames, expected);
+  EXPECT_EQ(ring.stats().overruns, 0U);
+  EXPECT_EQ(ring.stats().samples_missing, 0U);
+}
+
+TEST(DmaFrameRing, ALateReaderGetsLostFramesAsMissingNeverStaleCodes) {
+  constexpr std::size_t F = 4, n = 3;
+  std::vector<std::uint16_t> buffer(DmaFrameRing::buffer_codes(F, n));
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 50; ++trial) {
+    DmaFrameRing ring;
+    ASSERT_TRUE(ring.init(buffer, F, n, 1000));
+    FakeDma dma(buffer, ring, F, n);
+    SampleFrame f;
+    std::uint64_t next = 0;
+    std::uint64_t lost = 0;
+    std::uint64_t runs = 0;
+    bool in_run = false;
+    for (int step = 0; step < 400; ++step) {
+      // The DMA writes 0-9 frames, the reader reads 0-6: sometimes it falls behind.
+      for (unsigned k = rng() % 10; k > 0; --k) dma.write_frame();
+      for (unsigned k = rng() % 7; k > 0; --k) {
+        const ReadStatus st = ring.read(f);
+        if (st == ReadStatus::no_data_yet) break;
+        ASSERT_EQ(st, ReadStatus::ok);
+        ASSERT_EQ(f.t_us, next * 1000) << "frames come in order, none skipped";
+        if (f.missing != 0) {
+          ASSERT_EQ(f.missing, 0b111U);
+          ++lost;
+          if (!in_run) ++runs;
+          in_run = true;
+        } else {
+          in_run = false;
+          for (std::size_t s = 0; s < n; ++s) ASSERT_EQ(f.codes[s], code_of(next, s)) << "frame " << next;
+        }
+        ++next;
+      }
+    }
+    EXPECT_EQ(ring.stats().overruns, lost);
+    EXPECT_EQ(ring.stats().gaps, runs);
+    EXPECT_EQ(ring.stats().samples_missing, lost * n);
+    EXPECT_EQ(ring.stats().frames, next);
+    EXPECT_LE(next, dma.frames());
+  }
+}
+
+TEST(DmaFrameRing, MasksCodesToTheAdcWidth) {
+  std::vector<std::uint16_t> buffer(2 * 1 * 2, 0xFFFF);
+  DmaFrameRing ring;
+  ASSERT_TRUE(ring.init(buffer, 1, 2, 10, 12));
+  ring.on_half_complete();
+  SampleFrame f;
+  ASSERT_EQ(ring.read(f), ReadStatus::ok);
+  EXPECT_EQ(f.codes[0], 0x0FFF);
+}
+
+}  // namespace
+}  // namespace bodyschema::hal::stm32f4

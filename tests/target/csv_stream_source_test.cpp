@@ -1,0 +1,261 @@
+// CsvStreamSource (the MCU's fixed-buffer parser of recorded streams) against
+// CsvReplaySource (the host's reader of the same files): frame for frame and counter for
+// counter they must agree, or the host and the target would feed their estimators
+// differently. Plus the parser's own behaviour: messages, buffer limits, no heap.
+#include "hal/semihost/csv_stream_source.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <span>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "hal/replay/csv_replay_source.hpp"
+#include "support/allocation_counter.hpp"
+
+namespace bodyschema::hal::semihost {
+namespace {
+
+class TempFile {
+ public:
+  explicit TempFile(const std::string& text) {
+    char name[] = "/tmp/bodyschema_stream_XXXXXX";
+    const int fd = mkstemp(name);
+    path_ = name;
+    close(fd);
+    std::ofstream(path_, std::ios::binary) << text;
+  }
+  ~TempFile() { std::remove(path_.c_str()); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+struct Replay {
+  bool opened = false;
+  std::uint16_t sensors = 0;
+  std::uint32_t period_us = 0;
+  std::vector<SampleFrame> frames;
+  ReadStatus end = ReadStatus::ok;
+  SourceStats stats{};
+};
+
+constexpr std::size_t kMaxFrames = 20000;
+
+template <typename Source>
+void drain(Source& src, Replay& r) {
+  r.opened = true;
+  r.sensors = src.sensor_count();
+  r.period_us = src.sample_period_us();
+  SampleFrame f;
+  for (;;) {
+    r.end = src.read(f);
+    if (r.end != ReadStatus::ok || r.frames.size() >= kMaxFrames) break;
+    r.frames.push_back(f);
+  }
+  r.stats = src.stats();
+}
+
+Replay via_host(const std::string& text, std::uint32_t period_us) {
+  const TempFile file(text);
+  CsvReplaySource src;
+  Replay r;
+  if (src.open(file.path(), period_us)) drain(src, r);
+  return r;
+}
+
+// The host reader's line limit is 2048 characters; give the MCU parser the same.
+Replay via_target(const std::string& text, std::uint32_t period_us, std::size_t chunk) {
+  MemoryReader reader(std::as_bytes(std::span(text.data(), text.size())), chunk);
+  StaticCsvStreamSource<CsvReplaySource::kMaxLine, 64> src;
+  Replay r;
+  if (src.open(reader, "stream", period_us)) drain(src, r);
+  return r;
+}
+
+void expect_same(const Replay& host, const Replay& target, const std::string& what) {
+  ASSERT_EQ(host.opened, target.opened) << what;
+  if (!host.opened) return;
+  EXPECT_EQ(host.sensors, target.sensors) << what;
+  EXPECT_EQ(host.period_us, target.period_us) << what;
+  EXPECT_EQ(host.end, target.end) << what;
+  ASSERT_EQ(host.frames.size(), target.frames.size()) << what;
+  for (std::size_t k = 0; k < host.frames.size(); ++k) {
+    const SampleFrame& a = host.frames[k];
+    const SampleFrame& b = target.frames[k];
+    ASSERT_EQ(a.t_us, b.t_us) << what << ", frame " << k;
+    ASSERT_EQ(a.missing, b.missing) << what << ", frame " << k;
+    ASSERT_EQ(a.sensor_count, b.sensor_count) << what << ", frame " << k;
+    for (std::size_t s = 0; s < a.sensor_count; ++s) {
+      ASSERT_EQ(a.codes[s], b.codes[s]) << what << ", frame " << k << ", sensor " << s;
+    }
+  }
+  EXPECT_EQ(host.stats.frames, target.stats.frames) << what;
+  EXPECT_EQ(host.stats.samples_missing, target.stats.samples_missing) << what;
+  EXPECT_EQ(host.stats.gaps, target.stats.gaps) << what;
+  EXPECT_EQ(host.stats.malformed, target.stats.malformed) << what;
+  EXPECT_EQ(host.stats.overruns, target.stats.overruns) << what;
+}
+
+void expect_same_for_all_chunks(const std::string& text, std::uint32_t period_us,
+                                const std::string& what) {
+  const Replay host = via_host(text, period_us);
+  for (const std::size_t chunk : {0, 1, 3, 7, 64}) {
+    expect_same(host, via_target(text, period_us, chunk), what + ", reads of " + std::to_string(chunk));
+  }
+}
+
+TEST(CsvStreamSource, AgreesWithTheHostReaderOnTheCommittedRecording) {
+  std::ifstream in(BODYSCHEMA_TARGET_DATA "/ia_avoid_3000.csv", std::ios::binary);
+  ASSERT_TRUE(in) << "missing " BODYSCHEMA_TARGET_DATA "/ia_avoid_3000.csv";
+  std::stringstream text;
+  text << in.rdbuf();
+  const Replay host = via_host(text.str(), 0);
+  const Replay target = via_target(text.str(), 0, 0);
+  ASSERT_EQ(host.frames.size(), 3000U);
+  expect_same(host, target, "ia_avoid_3000.csv");
+}
+
+TEST(CsvStreamSource, AgreesOnMalformedRowsGapsAndMissingSamples) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"clean", "t_us,s0,s1,s2\n0,1,2,3\n64000,4,5,6\n128000,4095,0,7\n"},
+      {"missing fields", "t_us,s0,s1\n0,1,\n100,,2\n200,,\n300,4,4\n"},
+      {"malformed rows",
+       "t_us,s0,s1\n0,10,20\n1000,11\n2000,12,x\n3000,13,5000\n1000,14,24\n\n1000,15,25\n"},
+      {"too many fields", "t_us,s0,s1\n0,1,2\n100,1,2,3\n200,1,2,3,4,5,6\n300,5,5\n"},
+      {"bad time", "t_us,s0,s1\n0,1,2\n-100,1,2\n+200,1,2\n2e2,1,2\n300,1,2\n"},
+      {"gaps", "t_us,s0,s1\n0,1,1\n100,2,2\n400,3,3\n500,4,4\n1460,5,5\n"},
+      {"gap at the start of a period guess", "t_us,s0,s1\n0,1,1\n100,2,2\n100,2,2\n190,3,3\n320,4,4\n"},
+      {"jitter within half a period", "t_us,s0,s1\n0,1,1\n100,2,2\n249,3,3\n301,4,4\n399,5,5\n"},
+      {"spaces and tabs", "t_us,s0,s1\n 0 ,\t1, 2\n100,  3 ,4\t\n200, ,5\n"},
+      {"CRLF", "t_us,s0,s1\r\n0,1,2\r\n100,3,4\r\n"},
+      {"no final newline", "t_us,s0,s1\n0,1,2\n100,3,4"},
+      {"blank lines", "t_us,s0,s1\n\n0,1,2\n\n\n100,3,4\n\n"},
+      {"first rows malformed", "t_us,s0,s1\nx,1,2\n0,1,2\n5,5\n100,3,4\n200,5,6\n"},
+      {"64 sensors", [] {
+         std::string s = "t_us";
+         for (int k = 0; k < 64; ++k) s += ",s" + std::to_string(k);
+         s += "\n";
+         for (int row = 0; row < 5; ++row) {
+           s += std::to_string(row * 10);
+           for (int k = 0; k < 64; ++k) s += (k + row) % 9 == 0 ? "," : "," + std::to_string(k * 60 + row);
+           s += "\n";
+         }
+         return s;
+       }()},
+      {"line longer than 2048", "t_us,s0,s1\n0,1,2\n100," + std::string(3000, '7') + ",1\n200,3,4\n"},
+      {"line of exactly 2048", "t_us,s0,s1\n0,1,2\n100,1," + std::string(2048 - 6, ' ') + "2\n200,3,4\n"},
+      {"line of 2049", "t_us,s0,s1\n0,1,2\n100,1," + std::string(2049 - 6, ' ') + "2\n200,3,4\n"},
+      {"time wraps back to 0 mid-stream", "t_us,s0,s1\n0,1,2\n100,1,2\n0,9,9\n200,3,4\n"},
+  };
+  for (const auto& [name, text] : cases) {
+    expect_same_for_all_chunks(text, 0, name);
+    expect_same_for_all_chunks(text, 100, name + " (period given)");
+  }
+}
+
+TEST(CsvStreamSource, AgreesOnRandomlyDamagedStreams) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 40; ++trial) {
+    std::string s = "t_us,s0,s1,s2,s3\n";
+    std::uint64_t t = 0;
+    for (int row = 0; row < 200; ++row) {
+      t += rng() % 10 == 0 ? 64000 * (1 + rng() % 4) : 64000;  // gaps
+      if (rng() % 50 == 0) t -= 128000;                          // backwards
+      std::string line = std::to_string(t);
+      for (int k = 0; k < 4; ++k) {
+        const unsigned r = rng() % 100;
+        line += ",";
+        if (r < 5) continue;                            // missing
+        if (r < 7) line += "x";                         // not a number
+        else if (r < 8) line += "5000";                 // above full scale
+        else line += std::to_string(rng() % 4096);
+      }
+      if (rng() % 40 == 0) line += ",1";                // extra field
+      s += line + (rng() % 30 == 0 ? "\r\n" : "\n");
+      if (rng() % 60 == 0) s += "\n";
+    }
+    expect_same_for_all_chunks(s, trial % 2 == 0 ? 0 : 64000, "trial " + std::to_string(trial));
+  }
+}
+
+TEST(CsvStreamSource, RefusesWhatTheHostReaderRefuses) {
+  for (const std::string text :
+       {"", "x_us,s0,s1\n0,1,2\n", "t_us,s0\n0,1\n", "t_us,s0,s2\n0,1,2\n", "t_us,s0,s01\n0,1,2\n",
+        "t_us,s0,s1\n0,1,2\n", "t_us,s0,s1\n0,1,2\n0,3,4\n"}) {
+    EXPECT_FALSE(via_host(text, 0).opened) << text;
+    EXPECT_FALSE(via_target(text, 0, 0).opened) << text;
+  }
+}
+
+TEST(CsvStreamSource, MessagesNameTheLineAndTheProblem) {
+  const std::string text =
+      "t_us,s0,s1\n0,10,20\n1000,11\n2000,12,x\n3000,13,5000\n1000,14,24\n\n1000,15,25\n";
+  MemoryReader reader(std::as_bytes(std::span(text.data(), text.size())));
+  StaticCsvStreamSource<64, 16> src;
+  ASSERT_TRUE(src.open(reader, "rec.csv", 1000)) << src.last_error();
+  SampleFrame f;
+  ASSERT_EQ(src.read(f), ReadStatus::ok);
+  EXPECT_EQ(src.message_count(), 0U);
+  ASSERT_EQ(src.read(f), ReadStatus::ok);  // line 6, after three skipped rows
+  EXPECT_EQ(f.codes[0], 14);
+  EXPECT_EQ(src.message_count(), 3U);
+  EXPECT_STREQ(src.last_error(), "rec.csv:5: s1 '5000' is not an ADC code in [0, 4095]; skipped");
+  EXPECT_EQ(src.read(f), ReadStatus::end_of_stream);
+  EXPECT_STREQ(src.last_error(), "rec.csv:8: t_us 1000 is not after the previous row; skipped");
+  EXPECT_EQ(src.stats().malformed, 4U);
+
+  const std::string bad_header = "t_us,s0,s2\n0,1,2\n";
+  MemoryReader header(std::as_bytes(std::span(bad_header.data(), bad_header.size())));
+  EXPECT_FALSE(src.open(header, "rec.csv"));
+  EXPECT_STREQ(src.last_error(), "rec.csv:1: column 3 is 's2', expected 's1'");
+}
+
+TEST(CsvStreamSource, LinesLongerThanTheBufferAreSkippedAndCounted) {
+  const std::string text = "t_us,s0,s1\n0,1,2\n100,1,   2\n200,3,4\n";
+  MemoryReader reader(std::as_bytes(std::span(text.data(), text.size())), 5);
+  StaticCsvStreamSource<16, 4> src;  // "100,1,   2" is 10 characters: fits; header 10
+  ASSERT_TRUE(src.open(reader, nullptr, 100)) << src.last_error();
+  SampleFrame f;
+  int frames = 0;
+  while (src.read(f) == ReadStatus::ok) ++frames;
+  EXPECT_EQ(frames, 3);
+
+  const std::string wide = "t_us,s0,s1\n0,1,2\n100,1,            2\n200,3,4\n";
+  MemoryReader wide_reader(std::as_bytes(std::span(wide.data(), wide.size())), 5);
+  ASSERT_TRUE(src.open(wide_reader, nullptr, 100)) << src.last_error();
+  frames = 0;
+  while (src.read(f) == ReadStatus::ok) ++frames;
+  EXPECT_EQ(frames, 3);  // the long row becomes a gap frame, the next row still arrives
+  EXPECT_EQ(src.stats().malformed, 1U);
+  EXPECT_EQ(src.stats().gaps, 1U);
+}
+
+TEST(CsvStreamSource, ReadsWithoutTouchingTheHeap) {
+  std::string text = "t_us,s0,s1,s2\n";
+  for (int row = 0; row < 500; ++row) {
+    text += std::to_string(row * 64000 + (row == 250 ? 300000 : 0)) + "," + std::to_string(row % 4096) +
+            (row % 7 == 0 ? ",," : ",5,") + (row % 11 == 0 ? "x" : "9") + "\n";
+  }
+  MemoryReader reader(std::as_bytes(std::span(text.data(), text.size())), 13);
+  StaticCsvStreamSource<128, 32> src;
+  const test::AllocationScope scope;
+  ASSERT_TRUE(src.open(reader, "heap-free", 0));
+  SampleFrame f;
+  std::size_t frames = 0;
+  while (src.read(f) == ReadStatus::ok) ++frames;
+  EXPECT_GT(frames, 400U);
+  EXPECT_GT(src.stats().malformed, 0U);
+  EXPECT_EQ(scope.allocations(), 0U);
+}
+
+}  // namespace
+}  // namespace bodyschema::hal::semihost
