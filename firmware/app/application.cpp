@@ -81,26 +81,30 @@ StopReason Application::run() {
   return stop_;
 }
 
-hal::PublishStatus Application::publish() {
-  const dsp::EstimatorCounters& c = estimator_.counters();
-  const hal::SourceStats& s = source_.stats();
+hal::SchemaSnapshot snapshot_of(const dsp::BodySchemaEstimator& estimator,
+                                const hal::SourceStats& source, std::uint64_t t_us) {
+  const dsp::EstimatorCounters& c = estimator.counters();
   hal::SchemaSnapshot snap;
   snap.sample_index = c.samples == 0 ? 0 : c.samples - 1;
-  snap.t_us = frame_.t_us;
-  snap.sensor_count = estimator_.config().sensor_count;
-  snap.dims = estimator_.config().dims;
-  snap.positions = estimator_.positions();
-  snap.labels = estimator_.labels();
-  snap.cluster_count = static_cast<std::uint16_t>(estimator_.cluster_count());
-  snap.distance = estimator_.distances();
-  snap.similarity = estimator_.similarities();
+  snap.t_us = t_us;
+  snap.sensor_count = estimator.config().sensor_count;
+  snap.dims = estimator.config().dims;
+  snap.positions = estimator.positions();
+  snap.labels = estimator.labels();
+  snap.cluster_count = static_cast<std::uint16_t>(estimator.cluster_count());
+  snap.distance = estimator.distances();
+  snap.similarity = estimator.similarities();
   snap.counters.samples = c.samples;
   snap.counters.evaluations = c.evaluations;
   snap.counters.skipped_flat = c.skipped_flat;
   snap.counters.mds_updates = c.mds_updates;
-  snap.counters.frames_missing = s.samples_missing;
-  snap.counters.malformed = s.malformed + c.frames_rejected;
-  return sink_.publish(snap);
+  snap.counters.frames_missing = source.samples_missing;
+  snap.counters.malformed = source.malformed + c.frames_rejected;
+  return snap;
+}
+
+hal::PublishStatus Application::publish() {
+  return sink_.publish(snapshot_of(estimator_, source_.stats(), frame_.t_us));
 }
 
 }  // namespace bodyschema::firmware

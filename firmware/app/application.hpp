@@ -37,6 +37,12 @@ enum class StopReason : std::uint8_t {
 
 const char* to_string(StopReason reason);
 
+/// The snapshot Application::publish() hands its sink: the estimator's arrays and
+/// counters plus the source's. Also for callers that format the schema outside a sink
+/// (the host's --dump).
+[[nodiscard]] hal::SchemaSnapshot snapshot_of(const dsp::BodySchemaEstimator& estimator,
+                                              const hal::SourceStats& source, std::uint64_t t_us);
+
 class Application {
  public:
   Application(hal::SampleSource& source, hal::SchemaSink& sink,

@@ -37,37 +37,12 @@
 #include <span>
 #include <string_view>
 
+#include "app/application.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/sample_source.hpp"
 #include "hal/schema_sink.hpp"
 
 namespace bodyschema::firmware {
-
-/// The snapshot Application::publish() hands its sink, built from the estimator and the
-/// source's counters (same mapping), for callers that format the schema outside a sink
-/// (the host's --dump).
-[[nodiscard]] inline hal::SchemaSnapshot snapshot_of(const dsp::BodySchemaEstimator& estimator,
-                                                     const hal::SourceStats& source,
-                                                     std::uint64_t t_us) {
-  const dsp::EstimatorCounters& c = estimator.counters();
-  hal::SchemaSnapshot snap;
-  snap.sample_index = c.samples == 0 ? 0 : c.samples - 1;
-  snap.t_us = t_us;
-  snap.sensor_count = estimator.config().sensor_count;
-  snap.dims = estimator.config().dims;
-  snap.positions = estimator.positions();
-  snap.labels = estimator.labels();
-  snap.cluster_count = static_cast<std::uint16_t>(estimator.cluster_count());
-  snap.distance = estimator.distances();
-  snap.similarity = estimator.similarities();
-  snap.counters.samples = c.samples;
-  snap.counters.evaluations = c.evaluations;
-  snap.counters.skipped_flat = c.skipped_flat;
-  snap.counters.mds_updates = c.mds_updates;
-  snap.counters.frames_missing = source.samples_missing;
-  snap.counters.malformed = source.malformed + c.frames_rejected;
-  return snap;
-}
 
 /// Appends text to a fixed char buffer; remembers if anything did not fit.
 class TextBuffer {
