@@ -4,6 +4,8 @@ add_library(bodyschema_dsp STATIC
   src/status.cpp
   src/sample_history.cpp
   src/lag_kernels.cpp
+  src/correlation_kernels.cpp
+  src/window_kernels.cpp
   src/lag_covariance.cpp
   src/cross_correlation.cpp
   src/incremental_map.cpp

@@ -59,34 +59,36 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
     return;
   }
   const bool ready = covariance_.ready();
-  // Walk (i, j) from pair index `begin`: pairs are ordered by j, then i.
+  // Walk (i, j) from pair index `begin`: pairs are ordered by j, then i, so the slice is
+  // a few runs of pairs sharing a partner j, each caught up together.
   std::size_t j = 1;
   while (pair_index(0, j + 1) <= begin) {
     ++j;
   }
   std::size_t i = begin - pair_index(0, j);
-  covariance_.prepare_partner(j, ready);
-  WindowStats reference{};
-  for (std::size_t p = begin; p < end; ++p) {
+  for (std::size_t p = begin; p < end;) {
+    const std::size_t last = (end - p < j - i) ? i + (end - p) : j;
+    const PartnerWindow& partner = covariance_.prepare_partner(j, ready);
+    covariance_.catch_up_run(i, last, j);
+    if (ready) {
+      for (std::size_t ii = i; ii < last; ++ii) {
+        const PairEstimate e =
+            correlate(covariance_.pair_sums(ii, j), covariance_.reference_window(ii), partner,
+                      config_.window, config_.max_lag, r_scratch_);
+        if (e.valid) {
+          map_.update(ii, j, e.tdoa, e.similarity);
+          ++counters_.evaluations;
+        } else {
+          ++counters_.skipped_flat;
+        }
+      }
+    }
+    p += last - i;
+    i = last;
     if (i == j) {
       i = 0;
       ++j;
-      covariance_.prepare_partner(j, ready);
     }
-    covariance_.catch_up(i, j);
-    if (ready) {
-      reference = covariance_.reference_window(i);
-      const PairEstimate e = correlate(covariance_.pair_sums(i, j), reference,
-                                       covariance_.partner(), config_.window, config_.max_lag,
-                                       r_scratch_);
-      if (e.valid) {
-        map_.update(i, j, e.tdoa, e.similarity);
-        ++counters_.evaluations;
-      } else {
-        ++counters_.skipped_flat;
-      }
-    }
-    ++i;
   }
 }
 

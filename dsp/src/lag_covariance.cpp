@@ -2,7 +2,9 @@
 
 #include <cmath>
 
+#include "exact_float.hpp"
 #include "lag_kernels.hpp"
+#include "window_kernels.hpp"
 
 namespace bodyschema::dsp {
 
@@ -20,7 +22,11 @@ using Exact = std::int64_t;
 // 1 / sqrt(spread), 0 for a flat window. Written with selects only (no branch, no
 // division by zero) so the partner loop vectorises.
 inline float inverse_spread_of(Exact spread) {
+#if defined(__x86_64__) || defined(__aarch64__)
   const float f = static_cast<float>(spread);
+#else
+  const float f = detail::exact_float(spread);  // no library call on a single-precision FPU
+#endif
   const bool positive = f > 0.0f;
   const float r = 1.0f / std::sqrt(positive ? f : 1.0f);
   return positive ? r : 0.0f;
@@ -36,31 +42,72 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   every_ = config.every;
   stride_ = lag_stride(config.max_lag);
   const std::size_t pairs = pair_count(config.sensors);
-  const std::size_t packed_len = 2 * config.max_lag + config.every;
+  const std::size_t depth = history_length(config.window, config.max_lag, config.every);
 
-  if (!history_.init(config.sensors, history_length(config.window, config.max_lag, config.every),
-                     config.adc_bits, arena)) {
+  if (!history_.init(config.sensors, depth, config.adc_bits, arena)) {
     return false;
   }
   sums_ = arena.take<std::int32_t>(pairs * stride_);
   synced_ = arena.take<std::int64_t>(pairs);
   reference_sum_ = arena.take<std::int32_t>(config.sensors);
   reference_sq_sum_ = arena.take<std::int32_t>(config.sensors);
-  partner_raw_ = arena.take<std::int16_t>(packed_len + config.window);
-  partner_packed_ = arena.take<std::uint32_t>(packed_len);
-  prefix_ = arena.take<std::int32_t>(2 * config.max_lag + config.window + 1);
-  prefix_sq_ = arena.take<std::int32_t>(2 * config.max_lag + config.window + 1);
+  partner_raw_ = arena.take<std::int16_t>(depth);
+  // 64-byte aligned (the arena gives 32): the AVX-512 kernel loads whole cache lines.
+  const std::span<std::uint32_t> packed = arena.take<std::uint32_t>(packed_words(config) + 8);
+  if (!packed.empty()) {
+    const std::size_t skip = reinterpret_cast<std::uintptr_t>(packed.data()) % 64 == 0 ? 0 : 8;
+    partner_packed_ = packed.subspan(skip, packed_length(config));
+  }
   partner_sums_ = arena.take<std::int32_t>(stride_);
+  partner_exact_sums_ = arena.take<ExactSum>(kExactSums ? stride_ : 0);
   partner_inv_sd_ = arena.take<float>(stride_);
-  reference_packed_ = arena.take<std::uint32_t>(config.every);
+  reference_packed_ = arena.take<std::uint32_t>(kCatchUpGroup * config.every);
+  ring_sums_ = {};
+  ring_inv_sd_ = {};
+  newest_sum_ = {};
+  newest_sq_sum_ = {};
+  shifted_ = {};
+  ring_flat_ = {};
+  reference_ring_ = {};
+  reference_head_ = 0;
+  ring_head_ = 0;
+  shifted_ready_ = false;
+  if (config.window_cache) {
+    const std::size_t ends = lag_count(config.max_lag);
+    ring_sums_ = arena.take<std::int32_t>(config.sensors * ends);
+    ring_inv_sd_ = arena.take<float>(config.sensors * ends);
+    newest_sum_ = arena.take<std::int32_t>(config.sensors);
+    newest_sq_sum_ = arena.take<std::int32_t>(config.sensors);
+    ring_flat_ = arena.take<std::uint32_t>(config.sensors);
+    reference_ring_ = arena.take<std::uint32_t>(2 * config.every * config.sensors);
+    const std::size_t rows = config.every * shifted_stride(config.max_lag);
+    const std::span<std::uint32_t> shifted = arena.take<std::uint32_t>(rows + 16);
+    if (!shifted.empty()) {
+      const std::size_t misaligned = reinterpret_cast<std::uintptr_t>(shifted.data()) % 64;
+      shifted_ = shifted.subspan(misaligned == 0 ? 0 : (64 - misaligned) / 4, rows);
+    }
+  }
   if (arena.failed()) {
     return false;
   }
-  // Before the first sample every window holds virtual zeros and every sum is 0.
+  // Before the first sample every window holds virtual zeros: every sum is 0 and every
+  // cached window is flat.
+  for (auto& f : ring_flat_) {
+    f = static_cast<std::uint32_t>(lag_count(max_lag_));
+  }
   for (auto& t : synced_) {
     t = reference_time();
   }
-  kernel_ = detail::select_lag_kernel();
+  static_assert(kCatchUpGroup <= detail::kMaxGroup);
+  kernel_ = detail::lag_group_kernel_for(detail::detected_isa());
+  const detail::ShiftedKernels shifted_kernels =
+      detail::shifted_kernels_for(detail::detected_isa());
+  shifted_kernel_ = config.window_cache ? shifted_kernels.kernel : nullptr;
+  shift_builder_ = config.window_cache ? shifted_kernels.build : nullptr;
+  const detail::WindowKernels window_kernels = detail::window_kernels_for(detail::detected_isa());
+  pack_ = window_kernels.pack;
+  stats_ = window_kernels.stats;
+  copy_ = window_kernels.copy;
   partner_ = PartnerWindow{};
   return true;
 }
@@ -77,83 +124,152 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
     reference_sum_[k] += in - out;
     reference_sq_sum_[k] += in * in - out * out;
   }
+  if (!ring_sums_.empty()) {
+    // The window ending at the newest sample enters the ring: one square root per
+    // sensor and sample, instead of 2T + 1 per partner and evaluation.
+    const std::size_t ends = lag_count(max_lag_);
+    ring_head_ = (ring_head_ == 0 ? ends : ring_head_) - 1;
+    const std::int64_t u = history_.newest();
+    for (std::size_t k = 0; k < history_.sensors(); ++k) {
+      const std::int32_t in = history_.at(k, u);
+      const std::int32_t out = history_.at(k, u - w);
+      newest_sum_[k] += in - out;
+      newest_sq_sum_[k] += in * in - out * out;
+      const std::int64_t spread =
+          w * newest_sq_sum_[k] - std::int64_t{newest_sum_[k]} * newest_sum_[k];
+      const float inv = inverse_spread(spread);
+      float& slot = ring_inv_sd_[k * ends + ring_head_];  // holds the window leaving the range
+      ring_flat_[k] += (inv == 0.0f ? 1U : 0U) - (slot == 0.0f ? 1U : 0U);
+      slot = inv;
+      ring_sums_[k * ends + ring_head_] = newest_sum_[k];
+    }
+    reference_head_ = (reference_head_ == 0 ? every_ : reference_head_) - 1;
+    for (std::size_t k = 0; k < history_.sensors(); ++k) {
+      const std::uint32_t word = detail::pack16(history_.at(k, t), -history_.at(k, t - w));
+      reference_ring_[2 * every_ * k + reference_head_] = word;
+      reference_ring_[2 * every_ * k + reference_head_ + every_] = word;
+    }
+  }
   return clamped;
 }
 
 const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_statistics) {
   const std::size_t lags = lag_count(max_lag_);
-  const std::size_t packed_len = 2 * max_lag_ + every_;  // words a catch-up can touch
-  const std::span<std::int16_t> raw = partner_raw_.first(packed_len + window_);
-  history_.copy_newest_first(j, raw);
-  std::uint32_t* packed = partner_packed_.data();
-  const std::int16_t* x = raw.data();
-  for (std::size_t m = 0; m < packed_len; ++m) {
-    packed[m] = detail::pack16(x[m], x[m + window_]);
+  const std::size_t packed_len = partner_packed_.size();
+  if (ring_sums_.empty() || !with_statistics) {
+    // raw[m] = x_j(u - m) for the whole ring, m < w + 2T + K, for the window statistics.
+    history_.copy_newest_first(j, partner_raw_);
+    pack_(partner_packed_.data(), partner_raw_.data(), partner_raw_.data() + window_,
+          packed_len);
+  } else {
+    // The cache has the statistics: pack straight from the ring's two newest-first runs,
+    // in pieces where both x(u - m) and x(u - m - w) are contiguous.
+    const std::span<const std::int16_t> run = history_.run_back_from(j, history_.newest());
+    const std::int16_t* ring = run.data() + run.size() - history_.depth();  // slot 0
+    const auto at = [&](std::size_t m) {
+      return m < run.size() ? run.data() + m : ring + (m - run.size());
+    };
+    const std::size_t cuts[4] = {0, run.size() > window_ ? run.size() - window_ : 0,
+                                 run.size(), packed_len};
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::size_t begin = cuts[c] < packed_len ? cuts[c] : packed_len;
+      const std::size_t end = cuts[c + 1] < packed_len ? cuts[c + 1] : packed_len;
+      if (begin < end) {
+        pack_(partner_packed_.data() + begin, at(begin), at(begin + window_), end - begin);
+      }
+    }
   }
-
+  shifted_ready_ = false;
   std::size_t flat = 0;
-  if (with_statistics) {
-    // Window ending at u - l covers raw[l .. l + w - 1]: differences of prefix sums.
-    std::int32_t* c1 = prefix_.data();
-    std::int32_t* c2 = prefix_sq_.data();
-    const std::size_t span_len = lags - 1 + window_;
-    c1[0] = 0;
-    c2[0] = 0;
-    for (std::size_t m = 0; m < span_len; ++m) {
-      c1[m + 1] = c1[m] + x[m];
-      c2[m + 1] = c2[m] + x[m] * x[m];
-    }
-    std::int32_t* sums = partner_sums_.data();
-    float* inv = partner_inv_sd_.data();
-    const auto w = static_cast<Exact>(window_);
-    for (std::size_t l = 0; l < lags; ++l) {
-      const std::int32_t sum = c1[l + window_] - c1[l];
-      const std::int32_t sq_sum = c2[l + window_] - c2[l];
-      sums[l] = sum;
-      inv[l] = inverse_spread_of(w * static_cast<Exact>(sq_sum) -
-                                 static_cast<Exact>(sum) * static_cast<Exact>(sum));
-    }
-    for (std::size_t l = 0; l < lags; ++l) {
-      flat += inv[l] == 0.0f ? 1U : 0U;
-    }
+  ExactSum* exact = kExactSums ? partner_exact_sums_.data() : nullptr;
+  if (with_statistics && !ring_sums_.empty()) {
+    // Ring slot (head + l) mod (2T + 1) holds the window ending at u - l.
+    const std::int32_t* sums = ring_sums_.data() + j * lags;
+    const float* inv = ring_inv_sd_.data() + j * lags;
+    const std::size_t first = lags - ring_head_;
+    copy_(partner_sums_.data(), exact, partner_inv_sd_.data(), sums + ring_head_,
+          inv + ring_head_, first);
+    copy_(partner_sums_.data() + first, exact == nullptr ? nullptr : exact + first,
+          partner_inv_sd_.data() + first, sums, inv, ring_head_);
+    flat = ring_flat_[j];
+  } else if (with_statistics) {
+    // The window ending at u - l covers raw[l .. l + w - 1].
+    flat = stats_(partner_sums_.data(), exact, partner_inv_sd_.data(), partner_raw_.data(),
+                  lags, window_);
   }
 
   partner_.sensor = j;
   partner_.reference = reference_time();
   partner_.has_statistics = with_statistics;
   partner_.flat = flat != 0;
-  partner_.packed = partner_packed_.first(packed_len);
+  partner_.packed = partner_packed_;
   partner_.sums = partner_sums_.first(lags);
+  partner_.exact_sums = partner_exact_sums_.first(kExactSums ? lags : 0);
   partner_.inv_sd = partner_inv_sd_.first(lags);
   return partner_;
 }
 
-void LagCovariance::catch_up(std::size_t i, std::size_t j) {
-  const std::size_t p = pair_index(i, j);
+void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_t j) {
   const std::int64_t t = reference_time();
-  const std::int64_t first = synced_[p] + 1;
-  if (first > t) {
-    return;
-  }
-  // Invariant (the schedule's): at most K samples pending, and partner j is current.
-  const auto pending = static_cast<std::size_t>(t - first + 1);
   const auto w = static_cast<std::int64_t>(window_);
-  std::int16_t entering[kReferenceChunk];
-  std::int16_t leaving[kReferenceChunk];
-  for (std::size_t done = 0; done < pending;) {
-    const std::size_t len = pending - done < kReferenceChunk ? pending - done : kReferenceChunk;
-    const std::int64_t last = first + static_cast<std::int64_t>(done + len) - 1;
-    history_.copy_back_from(i, last, {entering, len});
-    history_.copy_back_from(i, last - w, {leaving, len});
-    for (std::size_t r = 0; r < len; ++r) {
-      // entering[r] is x_i(last - r): sample k = done + len - 1 - r of the catch-up.
-      reference_packed_[done + len - 1 - r] = detail::pack16(entering[r], -leaving[r]);
+  std::int32_t* sums[kCatchUpGroup];
+  const std::uint32_t* packed[kCatchUpGroup];
+  std::size_t i = first;
+  while (i < last) {
+    // Groups of up to four; two middling groups beat a full one and a lone pair.
+    const std::size_t left = last - i;
+    const std::size_t want = left <= kCatchUpGroup        ? left
+                             : left <= 2 * kCatchUpGroup ? (left + 1) / 2
+                                                         : kCatchUpGroup;
+    // Invariant (the schedule's): at most K samples pending, and partner j is current.
+    // Pairs of one slice have the same pending count; a group stops where it changes.
+    const std::int64_t since = synced_[pair_index(i, j)];
+    std::size_t group = 0;
+    while (group < want && synced_[pair_index(i + group, j)] == since) {
+      ++group;
     }
-    done += len;
+    if (since < t) {
+      const auto pending = static_cast<std::size_t>(t - since);
+      for (std::size_t g = 0; g < group; ++g) {
+        const std::size_t p = pair_index(i + g, j);
+        sums[g] = sums_.data() + p * stride_;
+        synced_[p] = t;
+        if (!reference_ring_.empty()) {
+          packed[g] = reference_ring_.data() + 2 * every_ * (i + g) + reference_head_;
+          continue;
+        }
+        // a[r] = (x_i(t - r), -x_i(t - r - w)), newest first, as the kernel wants.
+        std::uint32_t* a = reference_packed_.data() + g * every_;
+        const std::span<const std::int16_t> entering = history_.run_back_from(i + g, t);
+        const std::span<const std::int16_t> leaving = history_.run_back_from(i + g, t - w);
+        if (entering.size() >= pending && leaving.size() >= pending) {
+          for (std::size_t r = 0; r < pending; ++r) {
+            a[r] = detail::pack16(entering[r], -leaving[r]);
+          }
+        } else {
+          for (std::size_t r = 0; r < pending; ++r) {
+            const auto back = static_cast<std::int64_t>(r);
+            a[r] = detail::pack16(history_.at(i + g, t - back),
+                                  -history_.at(i + g, t - back - w));
+          }
+        }
+        packed[g] = a;
+      }
+      // Aligned shifted rows cost about as much to build as they save on three pairs.
+      if (shifted_kernel_ != nullptr && !shifted_ready_ && last - first >= 4) {
+        shift_builder_(shifted_.data(), every_, shifted_stride(max_lag_),
+                       partner_packed_.data());
+        shifted_ready_ = true;
+      }
+      if (shifted_ready_) {
+        shifted_kernel_(sums, packed, group, lag_count(max_lag_), pending, shifted_.data(),
+                        shifted_stride(max_lag_));
+      } else {
+        kernel_(sums, packed, group, lag_count(max_lag_), pending, partner_packed_.data());
+      }
+    }
+    i += group;
   }
-  kernel_(sums_.data() + p * stride_, lag_count(max_lag_), reference_packed_.data(), pending,
-          partner_packed_.data());
-  synced_[p] = t;
 }
 
 void LagCovariance::sync_all() {
@@ -170,7 +286,14 @@ WindowStats LagCovariance::reference_window(std::size_t i) const {
   s.sum = reference_sum_[i];
   s.sq_sum = reference_sq_sum_[i];
   s.spread = static_cast<std::int64_t>(window_) * s.sq_sum - std::int64_t{s.sum} * s.sum;
-  s.inv_sd = inverse_spread(s.spread);
+  if (!ring_inv_sd_.empty()) {
+    // The reference window ends at t = u - T: ring slot head + T, already inverted.
+    const std::size_t ends = lag_count(max_lag_);
+    const std::size_t slot = ring_head_ + max_lag_;
+    s.inv_sd = ring_inv_sd_[i * ends + (slot < ends ? slot : slot - ends)];
+  } else {
+    s.inv_sd = inverse_spread(s.spread);
+  }
   return s;
 }
 

@@ -1,5 +1,7 @@
 #include "dsp/sample_history.hpp"
 
+#include <cstring>
+
 namespace bodyschema::dsp {
 
 bool SampleHistory::init(std::size_t sensors, std::size_t depth, std::uint8_t adc_bits,
@@ -10,7 +12,7 @@ bool SampleHistory::init(std::size_t sensors, std::size_t depth, std::uint8_t ad
   }
   sensors_ = sensors;
   depth_ = depth;
-  head_ = depth - 1;  // the first push lands in slot 0
+  head_ = 0;  // the first push lands in slot depth - 1
   newest_ = -1;
   offset_ = std::int32_t{1} << (adc_bits - 1U);
   max_code_ = static_cast<std::uint16_t>((std::uint32_t{1} << adc_bits) - 1U);
@@ -18,16 +20,17 @@ bool SampleHistory::init(std::size_t sensors, std::size_t depth, std::uint8_t ad
 }
 
 std::size_t SampleHistory::push(std::span<const std::uint16_t> codes) {
-  head_ = (head_ + 1 == depth_) ? 0 : head_ + 1;
+  head_ = (head_ == 0 ? depth_ : head_) - 1;
   ++newest_;
   std::size_t clamped = 0;
+  std::int16_t* column = samples_.data() + head_;
   for (std::size_t k = 0; k < sensors_; ++k) {
     std::uint16_t code = codes[k];
     if (code > max_code_) {
       code = max_code_;
       ++clamped;
     }
-    samples_[k * depth_ + head_] = static_cast<std::int16_t>(std::int32_t{code} - offset_);
+    column[k * depth_] = static_cast<std::int16_t>(std::int32_t{code} - offset_);
   }
   return clamped;
 }
@@ -38,18 +41,15 @@ void SampleHistory::copy_newest_first(std::size_t sensor, std::span<std::int16_t
 
 void SampleHistory::copy_back_from(std::size_t sensor, std::int64_t end,
                                    std::span<std::int16_t> out) const {
-  const std::int16_t* ring = samples_.data() + sensor * depth_;
-  std::size_t pos = slot(end);
-  std::size_t m = 0;
-  // Two contiguous runs: from pos down to slot 0, then from the top of the ring.
-  while (m < out.size()) {
-    const std::size_t run = (pos + 1 < out.size() - m) ? pos + 1 : out.size() - m;
-    for (std::size_t r = 0; r < run; ++r) {
-      out[m + r] = ring[pos - r];
-    }
-    m += run;
-    pos = depth_ - 1;
+  const std::span<const std::int16_t> first = run_back_from(sensor, end);
+  if (first.size() >= out.size()) {
+    std::memcpy(out.data(), first.data(), out.size_bytes());
+    return;
   }
+  // The ring wraps: the rest continues from slot 0.
+  std::memcpy(out.data(), first.data(), first.size_bytes());
+  std::memcpy(out.data() + first.size(), samples_.data() + sensor * depth_,
+              (out.size() - first.size()) * sizeof(std::int16_t));
 }
 
 }  // namespace bodyschema::dsp

@@ -2,8 +2,11 @@
 // window of every pair each K = 10 samples), in the same run, plus MDS time.
 //
 //   ./dsp_bench                      (Google Benchmark flags work as usual)
+//   ./dsp_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
-// The closing table divides the batch per-sample time by the incremental one.
+// BM_Incremental/<shape>/<cache>: cache 1 turns on EstimatorConfig::window_cache (more
+// memory, identical results). The closing table divides the batch per-sample time by the
+// incremental ones (medians when repetitions are asked for).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -36,11 +39,12 @@ std::vector<std::vector<std::uint16_t>> make_frames(std::size_t n, std::size_t c
   return frames;
 }
 
-EstimatorConfig config_of(const Shape& s) {
+EstimatorConfig config_of(const Shape& s, bool window_cache = false) {
   EstimatorConfig c;
   c.sensor_count = s.n;
   c.window = s.w;
   c.max_lag = s.t;
+  c.window_cache = window_cache;
   return c;
 }
 
@@ -48,7 +52,7 @@ EstimatorConfig config_of(const Shape& s) {
 // and the MDS + clustering update once per K samples.
 void BM_Incremental(benchmark::State& state) {
   const Shape s = kShapes[state.range(0)];
-  const EstimatorConfig c = config_of(s);
+  const EstimatorConfig c = config_of(s, state.range(1) != 0);
   const std::size_t bytes = BodySchemaEstimator::required_bytes(c);
   std::vector<std::byte> mem(bytes + 64);
   void* p = mem.data();
@@ -68,7 +72,8 @@ void BM_Incremental(benchmark::State& state) {
   benchmark::DoNotOptimize(est.distances().data());
   state.counters["state_KiB"] = static_cast<double>(bytes) / 1024.0;
   state.SetLabel(std::string("n=") + std::to_string(s.n) + " w=" + std::to_string(s.w) +
-                 " T=" + std::to_string(s.t) + " kernel=" + bodyschema::dsp::detail::lag_kernel_name());
+                 " T=" + std::to_string(s.t) + (c.window_cache ? " cache" : "") +
+                 " kernel=" + bodyschema::dsp::detail::lag_kernel_name());
 }
 
 // The paper's way: every K = 10 samples, recompute every window of every pair at every
@@ -84,8 +89,9 @@ void BM_BatchEveryTen(benchmark::State& state) {
     ref.evaluate_all(out);
     benchmark::DoNotOptimize(out.data());
   }
-  state.counters["per_sample_us"] = benchmark::Counter(
-      0.1, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // Seconds per sample: one evaluation covers 10 samples.
+  state.counters["per_sample"] = benchmark::Counter(
+      10, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(std::string("n=") + std::to_string(s.n) + " w=" + std::to_string(s.w) +
                  " T=" + std::to_string(s.t) + " (one evaluation = 10 samples)");
 }
@@ -114,41 +120,49 @@ void BM_MdsUpdate(benchmark::State& state) {
   state.SetLabel("n=" + std::to_string(n) + " dims=3 iterations/vector=" + std::to_string(c.mds_iterations));
 }
 
-BENCHMARK(BM_Incremental)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchEveryTen)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MdsUpdate)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 
 // Console output plus a closing table: per-sample time of both ways and their ratio.
+// With repetitions only the medians count (the mean, stddev and cv rows are skipped).
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const auto& r : runs) {
-      const std::string name = r.benchmark_name();
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "median") continue;
+      const std::string name = r.run_name.function_name;
+      const std::string args = r.run_name.args;  // "shape" or "shape/cache"
+      const int shape = std::stoi(args);
       const double us = r.GetAdjustedRealTime();  // microseconds per iteration
-      if (name.rfind("BM_Incremental/", 0) == 0) incremental_[arg(name)] = us;
-      if (name.rfind("BM_BatchEveryTen/", 0) == 0) batch_[arg(name)] = us / 10.0;
+      if (name == "BM_Incremental") {
+        (args.find("/1") != std::string::npos ? cached_ : incremental_)[shape] = us;
+      }
+      if (name == "BM_BatchEveryTen") batch_[shape] = us / 10.0;
     }
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\n%-22s %16s %16s %8s\n", "configuration", "incremental us", "batch/10 us", "ratio");
+    std::printf("\n%-18s %14s %8s %14s %8s %14s\n", "configuration", "incremental us", "ratio",
+                "+cache us", "ratio", "batch/10 us");
     for (const auto& [idx, inc] : incremental_) {
       const Shape s = kShapes[idx];
       const auto b = batch_.find(idx);
+      const auto c = cached_.find(idx);
       char label[64];
       std::snprintf(label, sizeof label, "n=%u w=%u T=%u", s.n, s.w, s.t);
-      if (b == batch_.end()) {
-        std::printf("%-22s %16.3f %16s %8s\n", label, inc, "-", "-");
-      } else {
-        std::printf("%-22s %16.3f %16.3f %7.0fx\n", label, inc, b->second, b->second / inc);
-      }
+      const double batch = b == batch_.end() ? 0.0 : b->second;
+      const double cache = c == cached_.end() ? 0.0 : c->second;
+      std::printf("%-18s %14.3f %7.0fx %14.3f %7.0fx %14.3f\n", label, inc,
+                  batch > 0 ? batch / inc : 0.0, cache, batch > 0 && cache > 0 ? batch / cache : 0.0,
+                  batch);
     }
   }
 
  private:
-  static int arg(const std::string& name) { return std::stoi(name.substr(name.find('/') + 1)); }
   std::map<int, double> incremental_;
+  std::map<int, double> cached_;
   std::map<int, double> batch_;
 };
 

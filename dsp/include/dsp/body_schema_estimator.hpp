@@ -51,7 +51,7 @@ struct EstimatorCounters {
 class BodySchemaEstimator {
  public:
   [[nodiscard]] static constexpr LagCovarianceConfig covariance_config(const EstimatorConfig& c) {
-    return {c.sensor_count, c.window, c.max_lag, c.every, c.adc_bits};
+    return {c.sensor_count, c.window, c.max_lag, c.every, c.adc_bits, c.window_cache};
   }
 
   /// Exact arena size for a configuration (valid or not: 0 is never returned).

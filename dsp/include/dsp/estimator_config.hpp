@@ -28,6 +28,15 @@ struct EstimatorConfig {
   float epsilon = 0.1f;               ///< clustering threshold (eq. 10)
   std::uint8_t dims = 2;              ///< MDS output dimension, 2 or 3
   std::uint16_t mds_iterations = 4;   ///< power iterations per eigenvector per MDS update
+  /// Trade memory for speed, with bit-identical results: keep each sensor's window
+  /// statistics for the last 2T + 1 window ends (one square root per sensor and sample
+  /// instead of 2T + 1 per partner evaluation), its packed catch-up samples, and, on
+  /// AVX-512 hosts, K aligned shifted copies of a partner's samples. Adds
+  /// LagCovariance::cache_bytes(): 26 KB at the paper's I-a (n = 12, w = 60, T = 90,
+  /// K = 10; 87 KiB in all), 104 KB at n = 64. 5-11 % less time per sample on an AVX-512
+  /// host (tests/bench/dsp_bench). Off by default: with it I-a no longer fits 64 KiB,
+  /// which the microcontroller build needs.
+  bool window_cache = false;
 };
 
 /// Checks a configuration without touching memory. init() calls it first; it is

@@ -9,20 +9,36 @@
 // What is kept, for unordered pairs i < j and l = d + T in [0, 2T]:
 //   P_ij[l] = sum_{m=0}^{w-1} x_i(t - m) x_j(t - m - d)           (exact int32)
 // with x the centred codes of SampleHistory. Means and variances of each window are
-// recomputed exactly from the history when a pair is evaluated (PartnerWindow), so no
-// per-sensor state can drift. Every sum is an integer that fits its type (checked by
-// validate()), so the incremental sums equal a batch recomputation bit for bit.
+// recomputed exactly from the history when a pair is evaluated (PartnerWindow), or taken
+// from the window cache, which holds the same exact integers; so no per-sensor state can
+// drift. Every sum is an integer that fits its type (checked by validate()), so the
+// incremental sums equal a batch recomputation bit for bit.
 //
 // Lazy per-pair catch-up. A pair's sums are brought forward only when the pair is used:
 // catch_up() applies all samples since its last update at once (at most K). The
 // arithmetic is the same as updating every sample (2 multiply-adds per pair, lag and
 // sample) but each pair's sums are read and written once per K samples instead of once
 // per sample, which is what makes n = 64 fit in cache bandwidth on a host.
+// catch_up_run() does a run of pairs sharing partner j together, up to kCatchUpGroup at
+// a time, so every load of the partner's samples feeds several pairs.
 //
-// Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + scratch, with
-// P = n(n-1)/2 pairs and Ls = 2T+1 rounded up to 8. required_bytes() is exact.
-// Cost: push O(n); prepare_partner O(w + 2T + K); catch_up O((2T+1) K). Not
-// interrupt-safe; call from one thread.
+// Window cache (LagCovarianceConfig::window_cache, off by default). push() also appends,
+// for every sensor, the sums and 1 / sqrt(spread) of the window ending at the newest
+// sample to a ring of the last 2T + 1 (one square root per sensor and sample);
+// prepare_partner() then copies them instead of recomputing 2T + 1 windows and square
+// roots. On AVX-512 hosts, a partner used by four or more pairs of a slice also gets K
+// copies of its samples shifted by 0 .. K - 1 words, so the kernel loads them aligned;
+// and push() packs each sensor's catch-up words once instead of once per pair.
+// Results are identical with and without it.
+//
+// Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
+// (w + 2T + K) 2 + (2T + K) 4 + Ls 16, with P = n(n-1)/2 pairs and Ls = 2T+1 rounded up
+// to 8; the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
+// 26 KB at n 12, w 60, T 90, K 10).
+// required_bytes() is exact.
+// Cost: push O(n) (plus n square roots with the cache); prepare_partner O(w + 2T + K)
+// (2T + 1 square roots without the cache); catch_up O((2T+1) K). Not interrupt-safe;
+// call from one thread.
 #pragma once
 
 #include <cstddef>
@@ -35,11 +51,6 @@
 
 namespace bodyschema::dsp {
 
-namespace detail {
-using LagKernel = void (*)(std::int32_t*, std::size_t, const std::uint32_t*, std::size_t,
-                           const std::uint32_t*);
-}
-
 /// Index of the unordered pair (i, j), i < j: pairs are ordered by j, then i, so all
 /// pairs sharing a partner j are adjacent.
 [[nodiscard]] constexpr std::size_t pair_index(std::size_t i, std::size_t j) {
@@ -50,6 +61,33 @@ using LagKernel = void (*)(std::int32_t*, std::size_t, const std::uint32_t*, std
 [[nodiscard]] constexpr std::size_t lag_stride(std::size_t max_lag) {
   return (lag_count(max_lag) + 7) / 8 * 8;
 }
+
+/// Where a hardware double unit exists, correlate() forms w P - S_i S_j exactly in double
+/// (it vectorises); the partner's window sums are then kept in double too, converted once
+/// per partner instead of once per pair. Elsewhere the arithmetic is int64.
+#if defined(__x86_64__) || defined(__aarch64__)
+inline constexpr bool kExactSums = true;
+using ExactSum = double;
+#else
+inline constexpr bool kExactSums = false;
+using ExactSum = std::int32_t;
+#endif
+
+namespace detail {
+using LagKernel = void (*)(std::int32_t*, std::size_t, const std::uint32_t*, std::size_t,
+                           const std::uint32_t*);
+using LagGroupKernel = void (*)(std::int32_t* const*, const std::uint32_t* const*, std::size_t,
+                                std::size_t, std::size_t, const std::uint32_t*);
+using ShiftedLagKernel = void (*)(std::int32_t* const*, const std::uint32_t* const*, std::size_t,
+                                  std::size_t, std::size_t, const std::uint32_t*, std::size_t);
+using ShiftBuilder = void (*)(std::uint32_t*, std::size_t, std::size_t, const std::uint32_t*);
+using PackKernel = void (*)(std::uint32_t*, const std::int16_t*, const std::int16_t*,
+                            std::size_t);
+using StatsKernel = std::size_t (*)(std::int32_t*, ExactSum*, float*, const std::int16_t*,
+                                    std::size_t, std::size_t);
+using CopyKernel = void (*)(std::int32_t*, ExactSum*, float*, const std::int32_t*, const float*,
+                            std::size_t);
+}  // namespace detail
 
 /// Exact sums of one sensor's window ending at the reference instant.
 struct WindowStats {
@@ -68,6 +106,7 @@ struct PartnerWindow {
   bool flat = false;                 ///< some shifted window has zero variance
   std::span<const std::uint32_t> packed;   ///< newest first: (x_j(u-m), x_j(u-m-w))
   std::span<const std::int32_t> sums;      ///< [l]: sum over the window ending at t - d
+  std::span<const ExactSum> exact_sums;    ///< the same as ExactSum, when kExactSums (or empty)
   std::span<const float> inv_sd;           ///< [l]: 1 / sqrt(w^2 C_jj(t, d))
 };
 
@@ -77,28 +116,57 @@ struct LagCovarianceConfig {
   std::size_t max_lag = 0;
   std::size_t every = 0;   ///< K: the most samples a pair may be behind
   std::uint8_t adc_bits = 12;
+  bool window_cache = false;  ///< trade memory for speed; identical results (see below)
 };
 
 class LagCovariance {
  public:
-  /// Stack scratch of the per-pair loops (int16 each, so 128 bytes of stack).
-  static constexpr std::size_t kReferenceChunk = 64;
+  /// Pairs caught up together by catch_up_run() (they share each partner load).
+  static constexpr std::size_t kCatchUpGroup = 4;
+
+  /// Bytes the window cache adds (0 without it): the ring of window statistics and the
+  /// shifted partner rows.
+  [[nodiscard]] static constexpr std::size_t cache_bytes(const LagCovarianceConfig& c) {
+    if (!c.window_cache) {
+      return 0;
+    }
+    const std::size_t ends = lag_count(c.max_lag);
+    return arena_bytes<std::int32_t>(c.sensors * ends) +      // ring: window sums
+           arena_bytes<float>(c.sensors * ends) +             // ring: inverse spreads
+           3 * arena_bytes<std::int32_t>(c.sensors) +         // newest-window sums, flat count
+           arena_bytes<std::uint32_t>(2 * c.every * c.sensors) +  // packed reference samples
+           arena_bytes<std::uint32_t>(c.every * shifted_stride(c.max_lag) + 16);  // rows
+  }
+
+  /// Words per shifted partner row: 2T + 1 rounded up to 16.
+  [[nodiscard]] static constexpr std::size_t shifted_stride(std::size_t max_lag) {
+    return (lag_count(max_lag) + 15) / 16 * 16;
+  }
+
+  /// Partner words kept: the packed samples, padded for the shifted rows' whole-line reads.
+  [[nodiscard]] static constexpr std::size_t packed_words(const LagCovarianceConfig& c) {
+    return c.window_cache ? c.every + shifted_stride(c.max_lag) + 16 : packed_length(c);
+  }
+
+  /// Partner words a catch-up can read: 2T lags plus K pending samples.
+  [[nodiscard]] static constexpr std::size_t packed_length(const LagCovarianceConfig& c) {
+    return 2 * c.max_lag + c.every;
+  }
 
   [[nodiscard]] static constexpr std::size_t required_bytes(const LagCovarianceConfig& c) {
     const std::size_t pairs = pair_count(c.sensors);
     const std::size_t stride = lag_stride(c.max_lag);
-    const std::size_t packed_len = 2 * c.max_lag + c.every;
-    return SampleHistory::required_bytes(c.sensors,
-                                         history_length(c.window, c.max_lag, c.every)) +
-           arena_bytes<std::int32_t>(pairs * stride) +           // lag sums
-           arena_bytes<std::int64_t>(pairs) +                    // per-pair reference time
-           2 * arena_bytes<std::int32_t>(c.sensors) +            // reference-window sums
-           arena_bytes<std::int16_t>(packed_len + c.window) +    // partner raw, newest first
-           arena_bytes<std::uint32_t>(packed_len) +              // partner packed
-           2 * arena_bytes<std::int32_t>(2 * c.max_lag + c.window + 1) +  // prefix sums
-           arena_bytes<std::int32_t>(stride) +                   // partner window sums
-           arena_bytes<float>(stride) +                          // partner inverse spreads
-           arena_bytes<std::uint32_t>(c.every);                  // reference packed samples
+    const std::size_t depth = history_length(c.window, c.max_lag, c.every);
+    return cache_bytes(c) + SampleHistory::required_bytes(c.sensors, depth) +
+           arena_bytes<std::int32_t>(pairs * stride) +              // lag sums
+           arena_bytes<std::int64_t>(pairs) +                       // per-pair reference time
+           2 * arena_bytes<std::int32_t>(c.sensors) +               // reference-window sums
+           arena_bytes<std::int16_t>(depth) +                       // partner raw, newest first
+           arena_bytes<std::uint32_t>(packed_words(c) + 8) +        // partner packed, 64-aligned
+           arena_bytes<std::int32_t>(stride) +                      // partner window sums
+           arena_bytes<ExactSum>(kExactSums ? stride : 0) +          // the same, exact float type
+           arena_bytes<float>(stride) +                             // partner inverse spreads
+           arena_bytes<std::uint32_t>(kCatchUpGroup * c.every);     // reference packed samples
   }
 
   /// Caller has validated the configuration; false when the arena is too small.
@@ -123,7 +191,10 @@ class LagCovariance {
 
   /// Brings pair (i, j) to the current reference instant; prepare_partner(j) first.
   /// At most K samples may be pending (the estimator's schedule guarantees it).
-  void catch_up(std::size_t i, std::size_t j);
+  void catch_up(std::size_t i, std::size_t j) { catch_up_run(i, i + 1, j); }
+  /// catch_up(i, j) for every i in [first, last), first < last <= j; faster than one
+  /// call per pair.
+  void catch_up_run(std::size_t first, std::size_t last, std::size_t j);
 
   /// Brings every pair forward (tests and tools; O(pairs x lags x pending)).
   void sync_all();
@@ -151,14 +222,34 @@ class LagCovariance {
   std::span<std::int32_t> reference_sum_{};     // per sensor: sum x over the window ending at t
   std::span<std::int32_t> reference_sq_sum_{};  // per sensor: sum x^2, same window
   std::span<std::int16_t> partner_raw_{};
-  std::span<std::int32_t> prefix_{};
-  std::span<std::int32_t> prefix_sq_{};
   std::span<std::uint32_t> partner_packed_{};
   std::span<std::int32_t> partner_sums_{};
+  std::span<ExactSum> partner_exact_sums_{};
   std::span<float> partner_inv_sd_{};
   std::span<std::uint32_t> reference_packed_{};
   PartnerWindow partner_{};
-  detail::LagKernel kernel_ = nullptr;
+  // Window cache (config.window_cache): per sensor, the statistics of the windows ending
+  // at u - l for l in [0, 2T], newest first from ring_head_; and K copies of the
+  // partner's packed samples shifted by 0 .. K-1 words, so the kernel loads aligned.
+  std::span<std::int32_t> ring_sums_{};
+  std::span<float> ring_inv_sd_{};
+  std::span<std::int32_t> newest_sum_{};
+  std::span<std::int32_t> newest_sq_sum_{};
+  std::span<std::uint32_t> ring_flat_{};  // per sensor: flat windows among the 2T + 1
+  // Per sensor, the catch-up words (x(t - r), -x(t - r - w)) of the last K reference
+  // instants, newest first from reference_head_, written twice (slots s and s + K) so
+  // that any K of them are contiguous.
+  std::span<std::uint32_t> reference_ring_{};
+  std::size_t reference_head_ = 0;
+  bool shifted_ready_ = false;            // shifted_ holds the current partner
+  std::span<std::uint32_t> shifted_{};
+  std::size_t ring_head_ = 0;
+  detail::LagGroupKernel kernel_ = nullptr;
+  detail::ShiftedLagKernel shifted_kernel_ = nullptr;
+  detail::ShiftBuilder shift_builder_ = nullptr;
+  detail::PackKernel pack_ = nullptr;
+  detail::StatsKernel stats_ = nullptr;
+  detail::CopyKernel copy_ = nullptr;
   std::size_t window_ = 0;
   std::size_t max_lag_ = 0;
   std::size_t every_ = 0;

@@ -6,8 +6,11 @@
 // longer windows. Samples before the first push read as 0 ("virtual zeros"), which lets
 // the incremental sums start from an all-zero state without a batch initialisation.
 //
+// Layout: each ring is written downwards, so reading newest first walks memory upwards
+// in at most two contiguous runs (what the lag kernels and memcpy want).
+//
 // Memory: sensors x depth x 2 bytes (depth = w + 2T + K, see history_length()).
-// Cost: push O(n); copy_newest_first O(len). Not interrupt-safe.
+// Cost: push O(n); copy_back_from O(len). Not interrupt-safe.
 #pragma once
 
 #include <cstddef>
@@ -38,9 +41,19 @@ class SampleHistory {
     return samples_[sensor * depth_ + slot(s)];
   }
 
+  /// The contiguous newest-first run starting at absolute index `end`: run[m] is
+  /// x(end - m) for m < run.size() (the run stops where the ring wraps). Same range
+  /// of `end` as at().
+  [[nodiscard]] std::span<const std::int16_t> run_back_from(std::size_t sensor,
+                                                            std::int64_t end) const {
+    const std::size_t pos = slot(end);
+    return {samples_.data() + sensor * depth_ + pos, depth_ - pos};
+  }
+
   /// Writes x(newest - m) for m in [0, out.size()) into out[m] (newest first).
   void copy_newest_first(std::size_t sensor, std::span<std::int16_t> out) const;
-  /// Writes x(end - m) for m in [0, out.size()) into out[m]; end <= newest().
+  /// Writes x(end - m) for m in [0, out.size()) into out[m]; end <= newest() and
+  /// out.size() <= depth.
   void copy_back_from(std::size_t sensor, std::int64_t end, std::span<std::int16_t> out) const;
 
   /// Index of the newest sample; -1 before the first push.
@@ -53,8 +66,8 @@ class SampleHistory {
   // Slot of absolute index s, for newest() - depth < s <= newest(): relative to the
   // write position, so no division on the per-sample path.
   [[nodiscard]] std::size_t slot(std::int64_t s) const {
-    const auto back = static_cast<std::size_t>(newest_ - s);
-    return back <= head_ ? head_ - back : head_ + depth_ - back;
+    const std::size_t pos = head_ + static_cast<std::size_t>(newest_ - s);
+    return pos < depth_ ? pos : pos - depth_;
   }
 
   std::span<std::int16_t> samples_{};  // sensor-major: [sensor][slot]

@@ -1,0 +1,319 @@
+#include "window_kernels.hpp"
+
+#include <cmath>
+#include <type_traits>
+
+#include "dsp/lag_covariance.hpp"
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace bodyschema::dsp::detail {
+
+namespace {
+
+void pack_scalar(std::uint32_t* packed, const std::int16_t* lo, const std::int16_t* hi,
+                 std::size_t count) {
+  for (std::size_t m = 0; m < count; ++m) {
+    packed[m] = pack16(lo[m], hi[m]);
+  }
+}
+
+// One window at a time; the portable path (and the only one on a microcontroller,
+// where there is nothing to vectorise).
+std::size_t stats_scalar(std::int32_t* sums, ExactSum* exact, float* inv,
+                         const std::int16_t* x, std::size_t lags, std::size_t window) {
+  std::int32_t s = 0;
+  std::int32_t q = 0;
+  for (std::size_t m = 0; m < window; ++m) {
+    s += x[m];
+    q += x[m] * x[m];
+  }
+  const auto w = static_cast<std::int64_t>(window);
+  std::size_t flat = 0;
+  for (std::size_t l = 0;; ++l) {
+    sums[l] = s;
+    if (exact != nullptr) {
+      exact[l] = static_cast<ExactSum>(s);
+    }
+    inv[l] = inverse_spread(w * q - std::int64_t{s} * s);
+    flat += inv[l] == 0.0f ? 1U : 0U;
+    if (l + 1 == lags) {
+      break;
+    }
+    const std::int32_t in = x[l + window];
+    const std::int32_t out = x[l];
+    s += in - out;
+    q += in * in - out * out;
+  }
+  return flat;
+}
+
+void copy_scalar(std::int32_t* sums, ExactSum* exact, float* inv, const std::int32_t* from_sums,
+                 const float* from_inv, std::size_t count) {
+  for (std::size_t l = 0; l < count; ++l) {
+    sums[l] = from_sums[l];
+    inv[l] = from_inv[l];
+  }
+  if (exact != nullptr) {
+    for (std::size_t l = 0; l < count; ++l) {
+      exact[l] = static_cast<ExactSum>(from_sums[l]);
+    }
+  }
+}
+
+#if defined(__x86_64__)
+static_assert(std::is_same_v<ExactSum, double>, "the x86 kernels take the exact sums in double");
+
+__attribute__((target("avx2"))) void copy_avx2(std::int32_t* sums, ExactSum* exact, float* inv,
+                                               const std::int32_t* from_sums,
+                                               const float* from_inv, std::size_t count) {
+  std::size_t l = 0;
+  for (; l + 8 <= count; l += 8) {
+    const __m256i s = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from_sums + l));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(sums + l), s);
+    _mm256_storeu_ps(inv + l, _mm256_loadu_ps(from_inv + l));
+    if (exact != nullptr) {
+      _mm256_storeu_pd(exact + l, _mm256_cvtepi32_pd(_mm256_castsi256_si128(s)));
+      _mm256_storeu_pd(exact + l + 4, _mm256_cvtepi32_pd(_mm256_extracti128_si256(s, 1)));
+    }
+  }
+  copy_scalar(sums + l, exact == nullptr ? nullptr : exact + l, inv + l, from_sums + l,
+              from_inv + l, count - l);
+}
+
+__attribute__((target("avx2"))) void pack_avx2(std::uint32_t* packed, const std::int16_t* low,
+                                               const std::int16_t* high, std::size_t count) {
+  std::size_t m = 0;
+  for (; m + 16 <= count; m += 16) {
+    const __m256i lo = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(low + m));
+    const __m256i hi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(high + m));
+    // unpack works within 128-bit lanes: fix the order of the two halves afterwards.
+    const __m256i a = _mm256_unpacklo_epi16(lo, hi);  // m 0-3, 8-11
+    const __m256i b = _mm256_unpackhi_epi16(lo, hi);  // m 4-7, 12-15
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(packed + m),
+                        _mm256_permute2x128_si256(a, b, 0x20));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(packed + m + 8),
+                        _mm256_permute2x128_si256(a, b, 0x31));
+  }
+  pack_scalar(packed + m, low + m, high + m, count - m);
+}
+
+// Inclusive prefix sum of 8 int32 lanes.
+__attribute__((target("avx2"), always_inline)) inline __m256i scan8_avx2(__m256i v) {
+  __m256i low_up = _mm256_permute2x128_si256(v, v, 0x08);  // [0, v0..v3]
+  v = _mm256_add_epi32(v, _mm256_alignr_epi8(v, low_up, 12));
+  low_up = _mm256_permute2x128_si256(v, v, 0x08);
+  v = _mm256_add_epi32(v, _mm256_alignr_epi8(v, low_up, 8));
+  return _mm256_add_epi32(v, _mm256_permute2x128_si256(v, v, 0x08));
+}
+
+__attribute__((target("avx2"), always_inline)) inline __m256 spread8_avx2(__m256i s, __m256i q,
+                                                                          __m256d w) {
+  const __m256d s_lo = _mm256_cvtepi32_pd(_mm256_castsi256_si128(s));
+  const __m256d s_hi = _mm256_cvtepi32_pd(_mm256_extracti128_si256(s, 1));
+  const __m256d q_lo = _mm256_cvtepi32_pd(_mm256_castsi256_si128(q));
+  const __m256d q_hi = _mm256_cvtepi32_pd(_mm256_extracti128_si256(q, 1));
+  const __m256d v_lo = _mm256_sub_pd(_mm256_mul_pd(w, q_lo), _mm256_mul_pd(s_lo, s_lo));
+  const __m256d v_hi = _mm256_sub_pd(_mm256_mul_pd(w, q_hi), _mm256_mul_pd(s_hi, s_hi));
+  return _mm256_set_m128(_mm256_cvtpd_ps(v_hi), _mm256_cvtpd_ps(v_lo));
+}
+
+// Window sums 8 lags at a time: S(l + 1) - S(l) = x[l + w] - x[l], so a block is the
+// previous block's last sum plus a prefix sum of those differences; likewise Q with
+// x[l + w]^2 - x[l]^2 = (x[l + w] + x[l]) (x[l + w] - x[l]).
+__attribute__((target("avx2"))) std::size_t stats_avx2(std::int32_t* sums, ExactSum* exact,
+                                                       float* inv, const std::int16_t* x,
+                                                       std::size_t lags, std::size_t window) {
+  std::int32_t s0 = 0;
+  std::int32_t q0 = 0;
+  for (std::size_t m = 0; m < window; ++m) {
+    s0 += x[m];
+    q0 += x[m] * x[m];
+  }
+  const __m256d w = _mm256_set1_pd(static_cast<double>(window));
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256i last = _mm256_set1_epi32(7);
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256i carry_s = _mm256_set1_epi32(s0);  // S at the first lag of the block
+  __m256i carry_q = _mm256_set1_epi32(q0);
+  std::size_t flat = 0;
+  for (std::size_t l = 0; l < lags; l += 8) {
+    const std::size_t n = lags - l < 8 ? lags - l : 8;
+    const __m256i valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(n)), iota);
+    // Differences leading from lag l + k to l + k + 1; the last valid lane's difference
+    // is never used, so the lanes past the data may read zeros.
+    __m128i in16;
+    __m128i out16;
+    if (n == 8 && l + 8 + window <= lags - 1 + window) {
+      in16 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + l + window));
+      out16 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + l));
+    } else {
+      alignas(16) std::int16_t in_buf[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      alignas(16) std::int16_t out_buf[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      for (std::size_t k = 0; k + 1 < n; ++k) {
+        in_buf[k] = x[l + k + window];
+        out_buf[k] = x[l + k];
+      }
+      in16 = _mm_load_si128(reinterpret_cast<const __m128i*>(in_buf));
+      out16 = _mm_load_si128(reinterpret_cast<const __m128i*>(out_buf));
+    }
+    const __m256i in = _mm256_cvtepi16_epi32(in16);
+    const __m256i out = _mm256_cvtepi16_epi32(out16);
+    const __m256i ds = _mm256_sub_epi32(in, out);
+    const __m256i dq = _mm256_mullo_epi32(_mm256_add_epi32(in, out), ds);
+    const __m256i inc_s = scan8_avx2(ds);
+    const __m256i inc_q = scan8_avx2(dq);
+    const __m256i s = _mm256_add_epi32(carry_s, _mm256_sub_epi32(inc_s, ds));
+    const __m256i q = _mm256_add_epi32(carry_q, _mm256_sub_epi32(inc_q, dq));
+    carry_s = _mm256_add_epi32(carry_s, _mm256_permutevar8x32_epi32(inc_s, last));
+    carry_q = _mm256_add_epi32(carry_q, _mm256_permutevar8x32_epi32(inc_q, last));
+    const __m256 f = spread8_avx2(s, q, w);
+    const __m256 positive = _mm256_cmp_ps(f, zero, _CMP_GT_OQ);
+    const __m256 r = _mm256_div_ps(one, _mm256_sqrt_ps(_mm256_blendv_ps(one, f, positive)));
+    const __m256 result = _mm256_and_ps(r, positive);
+    _mm256_maskstore_epi32(sums + l, valid, s);
+    _mm256_maskstore_ps(inv + l, valid, result);
+    if (exact != nullptr) {
+      // Whole vectors: the exact array is padded to lag_stride, a multiple of 8.
+      _mm256_storeu_pd(exact + l, _mm256_cvtepi32_pd(_mm256_castsi256_si128(s)));
+      _mm256_storeu_pd(exact + l + 4, _mm256_cvtepi32_pd(_mm256_extracti128_si256(s, 1)));
+    }
+    const auto flat_lanes = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_andnot_ps(positive, _mm256_castsi256_ps(valid))));
+    flat += static_cast<std::size_t>(__builtin_popcount(flat_lanes));
+  }
+  return flat;
+}
+
+#define BODYSCHEMA_AVX512 "avx512f,avx512bw,avx512dq,avx512vl,avx512vnni"
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+__attribute__((target(BODYSCHEMA_AVX512))) void pack_avx512(std::uint32_t* packed,
+                                                            const std::int16_t* low,
+                                                            const std::int16_t* high,
+                                                            std::size_t count) {
+  for (std::size_t m = 0; m < count; m += 16) {
+    const std::size_t n = count - m < 16 ? count - m : 16;
+    const auto mask = static_cast<__mmask16>((1U << n) - 1U);
+    const __m512i lo = _mm512_cvtepu16_epi32(_mm256_maskz_loadu_epi16(mask, low + m));
+    const __m512i hi = _mm512_cvtepu16_epi32(_mm256_maskz_loadu_epi16(mask, high + m));
+    _mm512_mask_storeu_epi32(packed + m, mask, _mm512_or_si512(lo, _mm512_slli_epi32(hi, 16)));
+  }
+}
+
+// Inclusive prefix sum of 16 int32 lanes: shifts across lanes by 1, 2, 4, 8 elements.
+__attribute__((target(BODYSCHEMA_AVX512), always_inline)) inline __m512i scan16_avx512(
+    __m512i v) {
+  const __m512i zero = _mm512_setzero_si512();
+  v = _mm512_add_epi32(v, _mm512_alignr_epi32(v, zero, 15));
+  v = _mm512_add_epi32(v, _mm512_alignr_epi32(v, zero, 14));
+  v = _mm512_add_epi32(v, _mm512_alignr_epi32(v, zero, 12));
+  return _mm512_add_epi32(v, _mm512_alignr_epi32(v, zero, 8));
+}
+
+__attribute__((target(BODYSCHEMA_AVX512))) void copy_avx512(std::int32_t* sums, ExactSum* exact,
+                                                            float* inv,
+                                                            const std::int32_t* from_sums,
+                                                            const float* from_inv,
+                                                            std::size_t count) {
+  for (std::size_t l = 0; l < count; l += 8) {
+    const auto m = static_cast<__mmask8>(count - l < 8 ? (1U << (count - l)) - 1U : 0xFFU);
+    const __m256i s = _mm256_maskz_loadu_epi32(m, from_sums + l);
+    _mm256_mask_storeu_epi32(sums + l, m, s);
+    _mm256_mask_storeu_ps(inv + l, m, _mm256_maskz_loadu_ps(m, from_inv + l));
+    if (exact != nullptr) {
+      _mm512_mask_storeu_pd(exact + l, m, _mm512_cvtepi32_pd(s));
+    }
+  }
+}
+
+__attribute__((target(BODYSCHEMA_AVX512), always_inline)) inline __m256 spread8_avx512(
+    __m256i s, __m256i q, __m512d w, double* exact) {
+  const __m512d sd = _mm512_cvtepi32_pd(s);
+  if (exact != nullptr) {
+    _mm512_storeu_pd(exact, sd);  // the exact array is padded to lag_stride (8 | stride)
+  }
+  // w Q and S^2 are exact in double, so the fused form rounds to the same value.
+  return _mm512_cvtpd_ps(_mm512_fmsub_pd(w, _mm512_cvtepi32_pd(q), _mm512_mul_pd(sd, sd)));
+}
+
+__attribute__((target(BODYSCHEMA_AVX512))) std::size_t stats_avx512(std::int32_t* sums,
+                                                                    ExactSum* exact,
+                                                                    float* inv,
+                                                                    const std::int16_t* x,
+                                                                    std::size_t lags,
+                                                                    std::size_t window) {
+  std::int32_t s0 = 0;
+  std::int32_t q0 = 0;
+  for (std::size_t m = 0; m < window; ++m) {
+    s0 += x[m];
+    q0 += x[m] * x[m];
+  }
+  const __m512d w = _mm512_set1_pd(static_cast<double>(window));
+  const __m512 one = _mm512_set1_ps(1.0f);
+  const __m512i last = _mm512_set1_epi32(15);
+  __m512i carry_s = _mm512_set1_epi32(s0);
+  __m512i carry_q = _mm512_set1_epi32(q0);
+  std::size_t flat = 0;
+  for (std::size_t l = 0; l < lags; l += 16) {
+    const std::size_t n = lags - l < 16 ? lags - l : 16;
+    const auto valid = static_cast<__mmask16>((1U << n) - 1U);
+    // The difference out of the last lag is never used: do not read past the data.
+    const auto step = static_cast<__mmask16>(valid >> 1U | (n == 16 && l + 16 < lags ? 0x8000U : 0U));
+    const __m512i in = _mm512_cvtepi16_epi32(_mm256_maskz_loadu_epi16(step, x + l + window));
+    const __m512i out = _mm512_cvtepi16_epi32(_mm256_maskz_loadu_epi16(step, x + l));
+    const __m512i ds = _mm512_sub_epi32(in, out);
+    const __m512i dq = _mm512_mullo_epi32(_mm512_add_epi32(in, out), ds);
+    const __m512i inc_s = scan16_avx512(ds);
+    const __m512i inc_q = scan16_avx512(dq);
+    const __m512i s = _mm512_add_epi32(carry_s, _mm512_sub_epi32(inc_s, ds));
+    const __m512i q = _mm512_add_epi32(carry_q, _mm512_sub_epi32(inc_q, dq));
+    carry_s = _mm512_add_epi32(carry_s, _mm512_permutexvar_epi32(last, inc_s));
+    carry_q = _mm512_add_epi32(carry_q, _mm512_permutexvar_epi32(last, inc_q));
+    const __m256 f_lo = spread8_avx512(_mm512_castsi512_si256(s), _mm512_castsi512_si256(q),
+                                       w, exact == nullptr ? nullptr : exact + l);
+    const __m256 f_hi =
+        spread8_avx512(_mm512_extracti64x4_epi64(s, 1), _mm512_extracti64x4_epi64(q, 1), w,
+                       exact == nullptr || n <= 8 ? nullptr : exact + l + 8);
+    const __m512 f = _mm512_insertf32x8(_mm512_castps256_ps512(f_lo), f_hi, 1);
+    const __mmask16 positive = _mm512_cmp_ps_mask(f, _mm512_setzero_ps(), _CMP_GT_OQ);
+    const __m512 r = _mm512_div_ps(one, _mm512_sqrt_ps(_mm512_mask_blend_ps(positive, one, f)));
+    _mm512_mask_storeu_epi32(sums + l, valid, s);
+    _mm512_mask_storeu_ps(inv + l, valid, _mm512_maskz_mov_ps(positive, r));
+    flat += static_cast<std::size_t>(
+        __builtin_popcount(static_cast<unsigned>(valid & static_cast<__mmask16>(~positive))));
+  }
+  return flat;
+}
+
+#pragma GCC diagnostic pop
+#endif
+
+}  // namespace
+
+WindowKernels window_kernels_for(Isa isa) {
+  switch (isa) {
+    case Isa::scalar:
+    case Isa::armv7em:
+    case Isa::sse2:
+      return {pack_scalar, stats_scalar, copy_scalar};
+#if defined(__x86_64__)
+    case Isa::avx2:
+      return detected_isa() >= Isa::avx2 ? WindowKernels{pack_avx2, stats_avx2, copy_avx2}
+                                         : WindowKernels{};
+    case Isa::avx512:
+      return detected_isa() >= Isa::avx512
+                 ? WindowKernels{pack_avx512, stats_avx512, copy_avx512}
+                 : WindowKernels{};
+#endif
+    default:
+      return {};
+  }
+}
+
+}  // namespace bodyschema::dsp::detail

@@ -1,0 +1,46 @@
+// Window kernels: the per-partner preparation of LagCovariance, from the partner's
+// samples newest first (x[m] = x_j(u - m)).
+//
+//   pack:   packed[m] = pack16(lo[m], hi[m])   (lo = x, hi = x + w)  m < count
+//   stats:  S(l) = sum_{m<w} x[l + m],  Q(l) = sum_{m<w} x[l + m]^2  l < lags
+//           sums[l] = S(l),  inv[l] = inverse_spread(w Q(l) - S(l)^2)
+//
+// S and Q are exact integers (prefix sums, or a running sum one sample at a time), the
+// spread is exact in double or int64 and is rounded to float once; so every variant
+// gives bit-identical results. Chosen once at run time on x86-64.
+//
+// Cost: O(count) and O(lags + w); stats does one square root and one division per lag.
+// Memory: none.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "dsp/lag_covariance.hpp"
+#include "lag_kernels.hpp"
+
+namespace bodyschema::dsp::detail {
+
+using PackKernel = void (*)(std::uint32_t* packed, const std::int16_t* lo,
+                            const std::int16_t* hi, std::size_t count);
+/// Returns the number of flat windows (spread <= 0, inv = 0). x holds lags - 1 + w
+/// samples. exact (nullptr when unused) receives the sums as ExactSum.
+using StatsKernel = std::size_t (*)(std::int32_t* sums, ExactSum* exact, float* inv,
+                                    const std::int16_t* x, std::size_t lags,
+                                    std::size_t window);
+/// Copies `count` cached window statistics (and the ExactSum form of the sums, when
+/// exact is not nullptr).
+using CopyKernel = void (*)(std::int32_t* sums, ExactSum* exact, float* inv,
+                            const std::int32_t* from_sums, const float* from_inv,
+                            std::size_t count);
+
+struct WindowKernels {
+  PackKernel pack = nullptr;
+  StatsKernel stats = nullptr;
+  CopyKernel copy = nullptr;
+};
+
+/// The variants for `isa` (members nullptr when this build or processor has none).
+[[nodiscard]] WindowKernels window_kernels_for(Isa isa);
+
+}  // namespace bodyschema::dsp::detail
