@@ -31,3 +31,6 @@ bodyschema_warnings(bodyschema_host_sim)
 include(GNUInstallDirs)
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bodyschema/scenarios
         FILES_MATCHING PATTERN "*.toml")
+
+# Programs built on the simulator: bodyschema-can-node, a virtual CAN sensor node.
+add_subdirectory(tools)

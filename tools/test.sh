@@ -5,7 +5,7 @@
 #   tools/test.sh -L unit    # extra arguments go to ctest (e.g. a label subset)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tools/deps.sh build test sim
+tools/deps.sh build test sim can
 
 jobs=$(nproc 2>/dev/null || echo 2)
 # Tests labelled known_gap assert an acceptance bar the project does not meet yet; they

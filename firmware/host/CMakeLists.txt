@@ -14,5 +14,5 @@ bodyschema_warnings(bodyschema_host_report)
 
 add_executable(bodyschema main.cpp)
 target_link_libraries(bodyschema PRIVATE bodyschema::app bodyschema::host_sim
-  bodyschema::hal_replay bodyschema::host_report CLI11::CLI11)
+  bodyschema::hal_replay bodyschema::candump bodyschema::host_report CLI11::CLI11)
 bodyschema_warnings(bodyschema)

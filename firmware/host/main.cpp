@@ -1,8 +1,11 @@
 // bodyschema: the host build of the firmware, and its command-line front end.
 //
-//   bodyschema run SCENARIO [--steps N] [--seed S] [--runs N] [--record FILE] [--out DIR]
-//   bodyschema replay FILE [--truth FILE] [--period-us P] [--out DIR] [--dump FILE]
+//   bodyschema run SCENARIO [--steps N] [--seed S] [--runs N] [--record FILE]
+//                  [--record-candump FILE] [--out DIR]
+//   bodyschema replay FILE [--truth FILE] [--period-us P] [--can-map FILE] [--out DIR] [--dump FILE]
 //   bodyschema list
+//
+// A replayed FILE is a CSV stream or a candump -l log of CAN sensor frames (docs/CAN.md).
 //
 // Both run the same firmware::Application as every target: frames from a SampleSource
 // (the host simulator, or a recorded stream) go into the estimator, and the schema is
@@ -29,6 +32,10 @@
 #include "app/application.hpp"
 #include "app/schema_text_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
+#include "hal/can_protocol/can_map.hpp"
+#include "hal/candump/candump_log.hpp"
+#include "hal/candump/candump_recording_source.hpp"
+#include "hal/candump/candump_replay_source.hpp"
 #include "hal/replay/csv_replay_source.hpp"
 #include "host_sim/scenario.hpp"
 #include "host_sim/simulated_source.hpp"
@@ -352,7 +359,8 @@ std::set<std::uint64_t> default_snapshots(std::uint64_t steps) {
 
 int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps,
             std::optional<std::uint64_t> seed, std::size_t runs, const std::string& record,
-            const std::string& out_dir, const MethodOverrides& overrides, bool progress) {
+            const std::string& record_candump, const std::string& out_dir,
+            const MethodOverrides& overrides, bool progress) {
   host_sim::Scenario scenario = host_sim::load_scenario(scenario_name);
   if (steps) scenario.steps = *steps;
   dsp::EstimatorConfig config = config_from(scenario.method, scenario.sensor_count());
@@ -371,15 +379,34 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
     for (std::size_t i = 0; i < t.size(); ++i)
       for (std::size_t d = 0; d < config.dims; ++d) truth[i * config.dims + d] = static_cast<float>(t[i].position_m[static_cast<Eigen::Index>(d)]);
     Progress bar(scenario.name + " seed " + std::to_string(first_seed + k), scenario.steps, progress);
-    if (k == 0 && !record.empty()) {
-      std::FILE* f = std::fopen(record.c_str(), "w");
-      if (f == nullptr) {
-        std::cerr << "bodyschema: cannot write --record file " << record << "\n";
-        return 2;
+    if (k == 0 && (!record.empty() || !record_candump.empty())) {
+      // Recorders wrap the simulator: a candump log of the sensor frames of the default
+      // CAN map (docs/CAN.md) and/or the CSV stream.
+      hal::SampleSource* source = &sim;
+      const hal::can::CanMap can_map = hal::can::default_map(sim.sensor_count(), false);
+      hal::candump::CandumpWriter can_log;
+      std::optional<hal::candump::CandumpRecordingSource> can_rec;
+      if (!record_candump.empty()) {
+        if (!can_log.open(record_candump, "can0")) {
+          std::cerr << "bodyschema: --record-candump: " << can_log.error() << "\n";
+          return 2;
+        }
+        can_rec.emplace(*source, can_map, can_log);
+        source = &*can_rec;
       }
-      firmware::RecordingSource rec(sim, f);
-      results.push_back(run_once(rec, config, truth, default_snapshots(scenario.steps), scenario.steps, bar, &sim));
-      std::fclose(f);
+      std::FILE* f = nullptr;
+      std::optional<firmware::RecordingSource> csv_rec;
+      if (!record.empty()) {
+        f = std::fopen(record.c_str(), "w");
+        if (f == nullptr) {
+          std::cerr << "bodyschema: cannot write --record file " << record << "\n";
+          return 2;
+        }
+        csv_rec.emplace(*source, f);
+        source = &*csv_rec;
+      }
+      results.push_back(run_once(*source, config, truth, default_snapshots(scenario.steps), scenario.steps, bar, &sim));
+      if (f != nullptr) std::fclose(f);
     } else {
       results.push_back(run_once(sim, config, truth, default_snapshots(scenario.steps), scenario.steps, bar, &sim));
     }
@@ -401,10 +428,17 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
 }
 
 int cmd_replay(const std::string& file, const std::string& truth_file, std::uint32_t period_us,
-               const std::string& out_dir, const MethodOverrides& overrides, bool progress,
-               const std::string& dump) {
-  hal::CsvReplaySource src;
-  if (!src.open(file, period_us)) {
+               const std::string& can_map, const std::string& out_dir, const MethodOverrides& overrides,
+               bool progress, const std::string& dump) {
+  // A candump -l log of sensor frames (docs/CAN.md), or a CSV stream.
+  hal::CsvReplaySource csv;
+  hal::candump::CandumpReplaySource can_log;
+  const bool is_candump = hal::candump::looks_like_candump(file);
+  hal::SampleSource& src = is_candump ? static_cast<hal::SampleSource&>(can_log) : csv;
+  hal::candump::ReplayOptions can_options;
+  can_options.map_file = can_map;
+  can_options.period_us = period_us;
+  if (is_candump ? !can_log.open(file, can_options) : !csv.open(file, period_us)) {
     std::cerr << "bodyschema: " << src.last_error() << "\n";
     return 2;
   }
@@ -433,7 +467,7 @@ int cmd_replay(const std::string& file, const std::string& truth_file, std::uint
   Progress bar(fs::path(file).filename().string(), 0, progress);
   std::vector<RunResult> results;
   results.push_back(run_once(src, config, truth, default_snapshots(~0ULL), ~0ULL, bar, nullptr, dump));
-  const std::string warnings = src.take_warnings();
+  const std::string warnings = is_candump ? can_log.take_warnings() : csv.take_warnings();
   if (!warnings.empty()) std::cerr << warnings;
   print_table(fs::path(file).stem().string(), results.front().rows, results.front().counters.samples,
               !truth.empty(), 1);
@@ -457,21 +491,24 @@ int main(int argc, char** argv) {
   std::string scenario;
   std::optional<std::uint64_t> steps, seed;
   std::size_t runs = 1;
-  std::string record, out_dir;
+  std::string record, record_candump, out_dir;
   MethodOverrides run_overrides;
   run->add_option("scenario", scenario, "scenario name (see `bodyschema list`) or TOML file")->required();
   run->add_option("--steps", steps, "simulation steps (default: the scenario's)");
   run->add_option("--seed", seed, "first seed (default: the scenario's)");
   run->add_option("--runs", runs, "runs with consecutive seeds, averaged")->check(CLI::Range(1, 1000));
   run->add_option("--record", record, "write the sample stream of the first run as CSV");
+  run->add_option("--record-candump", record_candump,
+                  "write the first run's samples as CAN sensor frames, a candump -l log (docs/CAN.md)");
   run->add_option("--out", out_dir, "directory for errors.csv, positions, matrices");
   run_overrides.add_to(*run);
 
   auto* replay = app.add_subcommand("replay", "run the estimator on a recorded stream");
-  std::string file, truth_file, replay_out, replay_dump;
+  std::string file, truth_file, replay_out, replay_dump, can_map;
   std::uint32_t period_us = 0;
   MethodOverrides replay_overrides;
-  replay->add_option("file", file, "recorded stream: CSV t_us,s0,s1,...")->required();
+  replay->add_option("file", file, "recorded stream: CSV t_us,s0,s1,... or a candump -l log")->required();
+  replay->add_option("--can-map", can_map, "candump logs: the CAN map, TOML (default: the default map)");
   replay->add_option("--truth", truth_file, "true layout, CSV sensor,x_m,y_m[,z_m]: adds the error metrics");
   replay->add_option("--period-us", period_us, "sample period (default: from the first two rows)");
   replay->add_option("--out", replay_out, "directory for errors.csv, positions, matrices");
@@ -485,8 +522,8 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*run) return cmd_run(scenario, steps, seed, runs, record, out_dir, run_overrides, !no_progress);
-    if (*replay) return cmd_replay(file, truth_file, period_us, replay_out, replay_overrides, !no_progress, replay_dump);
+    if (*run) return cmd_run(scenario, steps, seed, runs, record, record_candump, out_dir, run_overrides, !no_progress);
+    if (*replay) return cmd_replay(file, truth_file, period_us, can_map, replay_out, replay_overrides, !no_progress, replay_dump);
     if (*list) {
       for (const auto& s : host_sim::list_scenarios()) std::cout << s << "\n";
       return 0;

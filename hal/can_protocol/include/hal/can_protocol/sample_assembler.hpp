@@ -22,7 +22,7 @@
 // lost one the previous time plus the period.
 //
 // Cost: push() O(frames in map) for the id lookup plus O(channels); pop() O(sensors).
-// Memory: 3 SampleFrames plus counters, about 520 bytes. No heap. Not interrupt-safe:
+// Memory: 3 SampleFrames plus counters, 688 bytes on x86-64. No heap. Not interrupt-safe:
 // feed it from one context (an RX interrupt should queue raw frames instead).
 #pragma once
 
