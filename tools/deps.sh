@@ -9,7 +9,7 @@ declare -A GROUP=(
   [test]="libgtest-dev libgmock-dev libbenchmark-dev valgrind"
   [sim]="libtomlplusplus-dev libcli11-dev python3 python3-matplotlib python3-numpy"
   [arm]="gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm"
-  [can]="user-mode-linux can-utils iproute2 kmod python3-can python3-canmatrix tshark"
+  [can]="user-mode-linux can-utils iproute2 kmod python3-can python3-canmatrix tshark clang libclang-rt-14-dev"
   [gpio]="libgpiod-dev gpiod"
 )
 
