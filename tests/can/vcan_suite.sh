@@ -131,10 +131,13 @@ why=""
 
 # ---------------------------------------------------------------------------------
 # D. The interface goes down and up, then is deleted and re-created, mid-stream.
-timeout 60 "$FW" --iface vcan0 --params ia_avoid --idle-exit-ms 2000 --summary down.sum 2> down.err &
+timeout 90 "$FW" --iface vcan0 --params ia_avoid --idle-exit-ms 2000 --summary down.sum 2> down.err &
 fw=$!
 sleep 0.4
-timeout 60 "$NODE" ia_avoid --steps 1000 --iface vcan0 --speed $speed --drop-while-down 2> down_node.err &
+# Slower than the other checks: user-mode Linux runs the node and the firmware on one
+# virtual CPU, and at 10x real time a stall there made the node skip instants (it says
+# so) and the receiver count them, which this check would read as invented time.
+timeout 90 "$NODE" ia_avoid --steps 1000 --iface vcan0 --speed 4 --drop-while-down 2> down_node.err &
 node=$!
 sleep 1.2
 ip link set down vcan0
