@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages a task needs, and only those that are missing.
-#   tools/deps.sh build sim        # groups: build test sim arm can gpio
+#   tools/deps.sh build sim        # groups: build test sim arm can gpio kernel
 # Idempotent: when every package is present it changes nothing and needs no network.
 set -euo pipefail
 
@@ -11,6 +11,8 @@ declare -A GROUP=(
   [arm]="gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm"
   [can]="user-mode-linux can-utils iproute2 kmod python3-can python3-canmatrix tshark clang libclang-rt-14-dev"
   [gpio]="libgpiod-dev gpiod"
+  # the user-mode Linux kernel with gpio-sim, from Debian's sources (tools/uml/build-kernel.sh)
+  [kernel]="linux-source-6.1 make gcc libc6-dev bc bison flex xz-utils util-linux"
 )
 
 want=()

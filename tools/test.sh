@@ -5,7 +5,7 @@
 #   tools/test.sh -L unit    # extra arguments go to ctest (e.g. a label subset)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tools/deps.sh build test sim can
+tools/deps.sh build test sim can gpio kernel
 
 jobs=$(nproc 2>/dev/null || echo 2)
 # Tests labelled known_gap assert an acceptance bar the project does not meet yet; they
@@ -20,6 +20,18 @@ ctest --preset host-debug "${exclude[@]}" "$@"
 #    benchmark smoke run.
 cmake --preset host-release >/dev/null
 cmake --build --preset host-release -j "$jobs"
+#    The GPIO tests (label gpio) boot a user-mode Linux kernel with the gpio-sim driver,
+#    built from Debian's kernel sources once per machine and config, then cached
+#    (tools/uml/build-kernel.sh; a few minutes on 2 cores). With a label subset the
+#    test gpio_uml_kernel builds it when one of the gpio tests needs it.
+if [[ $# -eq 0 ]]; then
+  kernel_start=$(date +%s)
+  # (77: it cannot be built here and says why; the gpio tests then skip, except in CI)
+  kernel_rc=0
+  tools/uml/build-kernel.sh >/dev/null || kernel_rc=$?
+  [[ $kernel_rc -eq 0 || $kernel_rc -eq 77 ]] || exit "$kernel_rc"
+  [[ $kernel_rc -eq 0 ]] && echo "test.sh: GPIO test kernel ready in $(( $(date +%s) - kernel_start ))s"
+fi
 ctest --preset host-release "${exclude[@]}" "$@"
 # 3. Cortex-M4: both boards build, the QEMU image tests (label target) pass, and the
 #    image's schema equals the host build's bit for bit on recorded streams. Skipped
