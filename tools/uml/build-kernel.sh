@@ -7,6 +7,7 @@
 #
 # Prints the kernel's path as the last line of stdout (everything else goes to stderr):
 #   ${BODYSCHEMA_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/bodyschema}/uml-<ver>-<hash>/linux
+# with config (the full .config), build-info (how long it took) and build.log beside it.
 # keyed by the source package's version and a hash of the config fragment
 # (tools/uml/kernel.config) and this script. A cached kernel returns at once; a lock
 # makes a second caller wait for the first one's build instead of building again.
@@ -113,6 +114,7 @@ mkdir -p "$dir.tmp"
 cp "$src/linux" "$dir.tmp/linux"
 cp "$src/.config" "$dir.tmp/config"
 echo "built in ${secs}s with $jobs jobs on $(date -u +%Y-%m-%dT%H:%MZ), $pkg $ver" > "$dir.tmp/build-info"
+mv "$log" "$dir.tmp/build.log"
 rm -rf "$dir"
 mv "$dir.tmp" "$dir"
 say "built $kernel in ${secs}s ($jobs jobs)"
