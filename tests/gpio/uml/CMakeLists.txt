@@ -19,6 +19,9 @@ set_tests_properties(gpio_uml_kernel PROPERTIES LABELS "gpio" FIXTURES_SETUP gpi
 # Debian's gpiod tools on the simulated chip; then, where the project's GPIO programs
 # are built, the backends against it. gpio_suite.sh runs the same set.
 set(GPIO_UML_CHECKS gpiomon_edges gpioget_reads_pull gpioset_drives_value)
+if(TARGET bodyschema_gpio_firmware)
+  list(APPEND GPIO_UML_CHECKS missing_chip busy_line)
+endif()
 
 set(GPIO_UML_OUT ${CMAKE_CURRENT_BINARY_DIR}/suite)
 # (the old results go first, so a guest that never runs cannot leave stale verdicts)

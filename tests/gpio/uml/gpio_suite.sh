@@ -92,6 +92,46 @@ wait $set_pid 2>/dev/null
 [[ -z "$why" ]] && pass gpioset_drives_value || fail gpioset_drives_value "$why"
 [[ -n "$sim_error" ]] || "$SETUP" remove smoke || echo "gpio suite: cannot remove the smoke chip" >&2
 
+# ---------------------------------------------------------------------------------
+# The project's GPIO programs (built when libgpiod was found).
+FW=$B/firmware/host_gpio/bodyschema-gpio
+if [[ -x "$FW" ]]; then
+  # B. Errors a user meets first: the chip is not there, a line is held by another
+  #    program. The message names the chip, the line, the holder and the fix.
+  sim errs 4 bodyschema-errs
+  why=$sim_error
+  printf 'chip = "bodyschema-nochip"\nmode = "edges"\nsample_period_us = 6400\nlines = [0, 1]\n' > nochip.toml
+  timeout 20 "$FW" --config nochip.toml --params ia_avoid 2> nochip.err
+  rc=$?
+  [[ -z "$why" && $rc -ne 2 ]] && why="exit $rc for a missing chip (expected 2): $(cat nochip.err)"
+  [[ -z "$why" ]] && ! grep -q "gpio chip 'bodyschema-nochip': no such chip.*gpiodetect" nochip.err &&
+    why="message does not name the chip and the fix: $(cat nochip.err)"
+  [[ -z "$why" ]] && pass missing_chip || fail missing_chip "$why"
+
+  why=$sim_error
+  printf 'chip = "bodyschema-errs"\nmode = "edges"\nsample_period_us = 6400\nlines = [0, 1, 2, 3]\n' > busy.toml
+  gpioset --mode=signal bodyschema-errs 2=1 2> busy_gpioset.err &
+  holder=$!
+  [[ -z "$why" ]] && ! wait_used bodyschema-errs 2 && why="gpioset never took line 2 ($(cat busy_gpioset.err))"
+  timeout 20 "$FW" --config busy.toml --params ia_avoid 2> busy.err
+  rc=$?
+  kill $holder 2>/dev/null
+  wait $holder 2>/dev/null
+  [[ -z "$why" && $rc -ne 2 ]] && why="exit $rc for a busy line (expected 2): $(cat busy.err)"
+  [[ -z "$why" ]] && ! grep -Eq "gpio chip 'bodyschema-errs', (sensor 2: )?line 2: busy, held by 'gpioset'.*gpioinfo" busy.err &&
+    why="message does not name the line and its holder: $(cat busy.err)"
+  # (and the lines it did take are given back: the same config now opens)
+  if [[ -z "$why" ]]; then
+    timeout 20 "$FW" --config busy.toml --params ia_avoid --idle-exit-ms 300 2> busy_after.err
+    rc=$?
+    [[ $rc -eq 0 ]] || why="once gpioset let go, the same config failed (exit $rc): $(tail -2 busy_after.err)"
+  fi
+  [[ -z "$why" ]] && pass busy_line || fail busy_line "$why"
+  [[ -n "$sim_error" ]] || "$SETUP" remove errs || echo "gpio suite: cannot remove the errs chip" >&2
+else
+  echo "gpio suite: $FW not built: its checks not run (tests/gpio/uml/CMakeLists.txt registers them only with it)"
+fi
+
 # Completed: each check's verdict is in results.txt (the CTest cases gpio_uml.* read it).
 echo "gpio suite: $(grep -c '^PASS' results.txt) passed, $(grep -c '^FAIL' results.txt) failed in $(awk -v s="$start_s" -v e="$(date +%s.%N)" 'BEGIN {printf "%.1f", e - s}') s"
 exit 0
