@@ -9,6 +9,8 @@ add_library(bodyschema_dsp STATIC
   src/lag_covariance.cpp
   src/cross_correlation.cpp
   src/incremental_map.cpp
+  src/smoothed_correlation.cpp
+  src/null_similarity.cpp
   src/power_iteration_mds.cpp
   src/clustering.cpp
   src/body_schema_estimator.cpp

@@ -21,7 +21,7 @@ target_include_directories(bodyschema_host_sim
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bodyschema_host_sim
-  PUBLIC bodyschema::hal Eigen3::Eigen
+  PUBLIC bodyschema::hal bodyschema::dsp Eigen3::Eigen
   PRIVATE tomlplusplus::tomlplusplus)
 target_compile_features(bodyschema_host_sim PUBLIC cxx_std_20)
 target_compile_definitions(bodyschema_host_sim

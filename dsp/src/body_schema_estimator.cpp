@@ -1,5 +1,8 @@
 #include "dsp/body_schema_estimator.hpp"
 
+#include <new>
+#include <type_traits>
+
 namespace bodyschema::dsp {
 
 Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::byte> arena) {
@@ -19,16 +22,41 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
   const bool ok = covariance_.init(covariance_config(config), carver) &&
                   map_.init(n, config.learning_rate, config.initial_distance,
                             config.initial_similarity, carver) &&
-                  mds_.init(n, config.dims, carver) && clustering_.init(n, carver);
+                  mds_.init(n, config.dims, carver) && clustering_.init(n, carver) &&
+                  init_extensions(config, carver);
   r_scratch_ = carver.take<float>(lag_stride(config.max_lag));
   if (!ok || carver.failed()) {
     return Status::arena_too_small;  // unreachable while required_bytes() is exact
   }
   config_ = config;
+  epsilon_ = config.epsilon;
   counters_ = EstimatorCounters{};
   pairs_ = pair_count(n);
   initialised_ = true;
   return Status::ok;
+}
+
+bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& carver) {
+  static_assert(std::is_trivially_destructible_v<SmoothedCorrelation> &&
+                    std::is_trivially_destructible_v<NullSimilarity>,
+                "they live in the arena and are never destroyed");
+  smoothed_ = nullptr;
+  null_ = nullptr;
+  if (config.similarity == Similarity::smoothed_curve) {
+    const std::span<std::byte> place = carver.take<std::byte>(sizeof(SmoothedCorrelation));
+    if (carver.failed()) return false;
+    smoothed_ = new (place.data()) SmoothedCorrelation();
+    if (!smoothed_->init(config.sensor_count, config.max_lag, config.similarity_rate, carver)) {
+      return false;
+    }
+  }
+  if (uses_null(config)) {
+    const std::span<std::byte> place = carver.take<std::byte>(sizeof(NullSimilarity));
+    if (carver.failed()) return false;
+    null_ = new (place.data()) NullSimilarity();
+    if (!null_->init(config, carver)) return false;
+  }
+  return true;
 }
 
 void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
@@ -44,9 +72,13 @@ void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
   const auto u = static_cast<std::uint64_t>(covariance_.history().newest());
   const auto phase = static_cast<std::size_t>(u % config_.every);
   evaluate_slice(phase);
+  if (null_ != nullptr) {
+    null_->push(codes, u);
+  }
   if (phase + 1 == config_.every && covariance_.ready()) {
     mds_.update(map_.distances(), config_.mds_iterations);
-    clustering_.update(map_.similarities(), config_.epsilon);
+    epsilon_ = null_ != nullptr && null_->ready() ? null_->threshold() : config_.epsilon;
+    clustering_.update(map_.similarities(), epsilon_);
     ++counters_.mds_updates;
   }
 }
@@ -72,11 +104,18 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
     covariance_.catch_up_run(i, last, j);
     if (ready) {
       for (std::size_t ii = i; ii < last; ++ii) {
-        const PairEstimate e =
-            correlate(covariance_.pair_sums(ii, j), covariance_.reference_window(ii), partner,
-                      config_.window, config_.max_lag, r_scratch_);
+        const WindowStats reference = covariance_.reference_window(ii);
+        const PairEstimate e = correlate(covariance_.pair_sums(ii, j), reference, partner,
+                                         config_.window, config_.max_lag, r_scratch_);
         if (e.valid) {
-          map_.update(ii, j, e.tdoa, e.similarity);
+          if (config_.similarity == Similarity::smoothed_curve) {
+            const float s = smoothed_->update(
+                ii, j, std::span<const float>(r_scratch_.data(), lag_count(config_.max_lag)),
+                reference.inv_sd, partner);
+            map_.update_replacing_similarity(ii, j, e.tdoa, s);
+          } else {
+            map_.update(ii, j, e.tdoa, e.similarity);
+          }
           ++counters_.evaluations;
         } else {
           ++counters_.skipped_flat;

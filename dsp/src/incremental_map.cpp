@@ -34,4 +34,16 @@ void IncrementalMap::update(std::size_t i, std::size_t j, std::int16_t tdoa, flo
   last_tdoa_[j * n_ + i] = static_cast<std::int16_t>(-tdoa);
 }
 
+void IncrementalMap::update_replacing_similarity(std::size_t i, std::size_t j,
+                                                 std::int16_t tdoa, float similarity) {
+  const float magnitude = static_cast<float>(tdoa < 0 ? -tdoa : tdoa);
+  const float f = keep_ * distance_[i * n_ + j] + rate_ * magnitude;
+  distance_[i * n_ + j] = f;
+  distance_[j * n_ + i] = f;
+  similarity_[i * n_ + j] = similarity;
+  similarity_[j * n_ + i] = similarity;
+  last_tdoa_[i * n_ + j] = tdoa;
+  last_tdoa_[j * n_ + i] = static_cast<std::int16_t>(-tdoa);
+}
+
 }  // namespace bodyschema::dsp

@@ -25,6 +25,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -37,6 +38,7 @@
 #include "hal/candump/candump_recording_source.hpp"
 #include "hal/candump/candump_replay_source.hpp"
 #include "hal/replay/csv_replay_source.hpp"
+#include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
 #include "host_sim/simulated_source.hpp"
 #include "recording_source.hpp"
@@ -54,8 +56,16 @@ struct MethodOverrides {
   std::optional<std::uint16_t> window, max_lag, every;
   std::optional<float> learning_rate, epsilon;
   std::optional<std::uint8_t> dims;
+  std::optional<std::string> method;
+  std::optional<float> similarity_rate;
 
   void add_to(CLI::App& cmd) {
+    cmd.add_option("--method", method,
+                   "robust (default: R-hat from the time-smoothed correlation curve) or paper "
+                   "(the literal eq. 8 mean smoothed by eq. 9)")
+        ->check(CLI::IsMember({"robust", "paper"}));
+    cmd.add_option("--similarity-rate", similarity_rate,
+                   "lambda_s: smoothing rate of the correlation curve per evaluation (robust)");
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
     cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
@@ -70,6 +80,10 @@ struct MethodOverrides {
     if (learning_rate) c.learning_rate = *learning_rate;
     if (epsilon) c.epsilon = *epsilon;
     if (dims) c.dims = *dims;
+    if (method) {
+      c.similarity = *method == "paper" ? dsp::Similarity::paper_mean : dsp::Similarity::smoothed_curve;
+    }
+    if (similarity_rate) c.similarity_rate = *similarity_rate;
   }
 };
 
@@ -114,6 +128,24 @@ class Progress {
   int last_ = -1;
 };
 
+/// The clustering at one step beside the simulator's true partition.
+struct ClusterRow {
+  std::uint64_t step = 0;
+  std::uint16_t clusters = 0;
+  std::uint16_t true_clusters = 0;
+  bool correct = false;  ///< the same partition of the sensors as the truth
+  float epsilon = 0.0f;  ///< the threshold the clustering used
+};
+
+/// True when labels a and b group the sensors identically (up to renaming).
+bool same_partition(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = i + 1; j < a.size(); ++j)
+      if ((a[i] == a[j]) != (b[i] == b[j])) return false;
+  return true;
+}
+
 struct RunResult {
   std::vector<firmware::ErrorRow> rows;
   std::vector<firmware::Snapshot> snapshots;
@@ -121,6 +153,7 @@ struct RunResult {
   dsp::EstimatorCounters counters;
   hal::SourceStats source;
   std::vector<std::pair<std::uint64_t, std::uint16_t>> true_clusters;  // (step, count)
+  std::vector<ClusterRow> cluster_rows;  // every kPublishEvery steps, with a simulator
 };
 
 /// A file as a firmware::TextOutput, for --dump: the same SchemaText the target images write.
@@ -158,7 +191,13 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
     }
     if (sim != nullptr && done % kPublishEvery == 0 && done > 0 &&
         (result.true_clusters.empty() || result.true_clusters.back().first != done)) {
-      result.true_clusters.emplace_back(done, sim->partition_at(done - 1).cluster_count);
+      const host_sim::Partition truth_now = sim->partition_at(done - 1);
+      result.true_clusters.emplace_back(done, truth_now.cluster_count);
+      const dsp::BodySchemaEstimator& e = est.get();
+      result.cluster_rows.push_back({done, static_cast<std::uint16_t>(e.cluster_count()),
+                                     truth_now.cluster_count,
+                                     e.counters().mds_updates > 0 && same_partition(e.labels(), truth_now.labels),
+                                     e.epsilon()});
     }
   }
   if (app.stop_reason() == firmware::StopReason::source_error) {
@@ -279,6 +318,40 @@ std::vector<PaperPoint> paper_points(const std::string& name) {
   return {};
 }
 
+/// For scenarios whose true partition changes (Experiment II): per run, how long after
+/// each change the clustering found the true partition and kept it until the next
+/// change, and the share of the samples between changes it was right.
+void print_partition(const std::vector<RunResult>& results, std::uint64_t first_seed) {
+  const auto& rows0 = results.front().cluster_rows;
+  std::vector<std::uint64_t> changes;  // steps at which the true cluster count changes
+  for (std::size_t k = 1; k < rows0.size(); ++k)
+    if (rows0[k].true_clusters != rows0[k - 1].true_clusters) changes.push_back(rows0[k - 1].step);
+  if (changes.empty()) return;
+  std::printf("partition found (and kept until the next change) after each change of the true partition:\n");
+  std::printf("  seed");
+  for (std::uint64_t c : changes) std::printf("   after %6llu  right", static_cast<unsigned long long>(c));
+  std::printf("   epsilon at end\n");
+  for (std::size_t r = 0; r < results.size(); ++r) {
+    const auto& rows = results[r].cluster_rows;
+    std::printf("  %4llu", static_cast<unsigned long long>(first_seed + r));
+    for (std::size_t c = 0; c < changes.size(); ++c) {
+      const std::uint64_t begin = changes[c];
+      const std::uint64_t end = c + 1 < changes.size() ? changes[c + 1] : rows.back().step;
+      std::uint64_t last_wrong = begin;
+      std::size_t total = 0, right = 0;
+      for (const ClusterRow& row : rows) {
+        if (row.step <= begin || row.step > end) continue;
+        ++total;
+        if (row.correct) ++right; else last_wrong = row.step;
+      }
+      if (last_wrong == end) std::printf("   %12s", "never");
+      else std::printf("   %12llu", static_cast<unsigned long long>(last_wrong - begin + kPublishEvery));
+      std::printf("  %4.0f%%", total == 0 ? 0.0 : 100.0 * static_cast<double>(right) / static_cast<double>(total));
+    }
+    std::printf("   %.3f\n", rows.empty() ? 0.0 : static_cast<double>(rows.back().epsilon));
+  }
+}
+
 void print_table(const std::string& name, const std::vector<firmware::ErrorRow>& rows,
                  std::uint64_t steps, bool have_truth, std::size_t runs) {
   std::set<std::uint64_t> at = {1000, 2000, 8000, 10000};
@@ -319,6 +392,13 @@ void write_outputs(const fs::path& dir, const std::vector<RunResult>& runs, cons
     write_positions(dir / ("positions_" + tag + ".csv"), s, truth, n, dims);
     write_matrix(dir / ("similarity_" + tag + ".csv"), s.similarity, n);
   }
+  if (!first.cluster_rows.empty()) {
+    std::ofstream out(dir / "clusters.csv");
+    out << "step,clusters,true_clusters,partition_correct,epsilon\n";
+    for (const ClusterRow& c : first.cluster_rows)
+      out << c.step << ',' << c.clusters << ',' << c.true_clusters << ',' << (c.correct ? 1 : 0) << ','
+          << c.epsilon << '\n';
+  }
   if (!first.true_clusters.empty()) {
     std::ofstream out(dir / "true_clusters.csv");
     out << "step,clusters\n";
@@ -339,15 +419,7 @@ void print_counters(const RunResult& r) {
 }
 
 dsp::EstimatorConfig config_from(const host_sim::MethodParameters& m, std::uint16_t sensors) {
-  dsp::EstimatorConfig c;
-  c.sensor_count = sensors;
-  c.window = m.window;
-  c.max_lag = m.max_lag;
-  c.every = m.every;
-  c.learning_rate = static_cast<float>(m.learning_rate);
-  c.epsilon = static_cast<float>(m.epsilon);
-  c.dims = m.dims;
-  return c;
+  return host_sim::estimator_config(m, sensors);
 }
 
 std::set<std::uint64_t> default_snapshots(std::uint64_t steps) {
@@ -418,6 +490,7 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
   }
   const std::string name = fs::path(scenario.source).stem().string();
   print_table(name, mean_rows(results), scenario.steps, true, runs);
+  print_partition(results, seed.value_or(scenario.seed));
   std::printf("first run: %u clusters at the end; ", static_cast<unsigned>(results.front().rows.empty() ? 0 : results.front().rows.back().clusters));
   print_counters(results.front());
   if (!out_dir.empty()) {

@@ -34,6 +34,7 @@
 #include "hal/candump/candump_schema_sink.hpp"
 #include "hal/socketcan/socketcan_schema_sink.hpp"
 #include "hal/socketcan/socketcan_source.hpp"
+#include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
 #include "host_sim/simulated_source.hpp"
 
@@ -172,12 +173,7 @@ int main(int argc, char** argv) {
     if (!params_name.empty()) {
       const host_sim::MethodParameters m =
           (scenario && params_name == scenario_name) ? scenario->method : host_sim::load_scenario(params_name).method;
-      config.window = m.window;
-      config.max_lag = m.max_lag;
-      config.every = m.every;
-      config.learning_rate = static_cast<float>(m.learning_rate);
-      config.epsilon = static_cast<float>(m.epsilon);
-      config.dims = m.dims;
+      config = host_sim::estimator_config(m, config.sensor_count);
     }
     if (dims) config.dims = *dims;
 

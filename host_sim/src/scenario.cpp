@@ -269,7 +269,12 @@ void read_method(TableReader method, MethodParameters& m) {
   m.learning_rate = method.number("learning_rate", Range{0.0, 1.0, true, false});
   m.epsilon = method.number("epsilon", Range{-1.0, 1.0}, m.epsilon);
   m.dims = static_cast<std::uint8_t>(method.integer("dims", 2, 3));
-  method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims"}));
+  m.variant = method.choice<MethodVariant>(
+      "variant", {{"robust", MethodVariant::robust}, {"paper", MethodVariant::paper}}, m.variant);
+  m.similarity_rate =
+      method.number("similarity_rate", Range{0.0, 1.0, true, false}, m.similarity_rate);
+  method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
+                           "variant", "similarity_rate"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

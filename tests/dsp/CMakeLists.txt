@@ -8,6 +8,8 @@ bodyschema_test(power_iteration_mds_test SOURCES power_iteration_mds_test.cpp
 bodyschema_test(clustering_test SOURCES clustering_test.cpp LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(body_schema_estimator_test SOURCES body_schema_estimator_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
+bodyschema_test(smoothed_correlation_test SOURCES smoothed_correlation_test.cpp
+  LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(metrics_test SOURCES metrics_test.cpp LABELS "unit;dsp" LIBS bodyschema::metrics)
 bodyschema_test(no_heap_test SOURCES no_heap_test.cpp ../support/allocation_counter.cpp
   LABELS "unit;dsp;noheap" LIBS bodyschema::dsp)

@@ -63,9 +63,16 @@ EstimatorConfig make(std::uint16_t n, std::uint16_t w, std::uint16_t t, std::uin
   return c;
 }
 
+EstimatorConfig robust(EstimatorConfig c) {
+  c.similarity = Similarity::smoothed_curve;
+  c.null_shift = 10;  // the null pairs are evaluated within the test's short stream
+  return c;
+}
+
 INSTANTIATE_TEST_SUITE_P(Configurations, NoHeapSteadyState,
                          ::testing::Values(make(12, 60, 90, 2), make(12, 80, 200, 3),
-                                           make(20, 80, 120, 2), make(64, 60, 90, 3)));
+                                           make(20, 80, 120, 2), make(64, 60, 90, 3),
+                                           robust(make(12, 60, 90, 2)), robust(make(24, 80, 120, 2))));
 
 }  // namespace
 }  // namespace bodyschema::dsp

@@ -6,6 +6,8 @@
 //   Similarity Extraction Module (section 2.2)   LagCovariance + correlate(): eqs. 1-6, 8
 //   Incremental Mapping Module (section 2.3)     IncrementalMap (eqs. 7, 9) + MDS
 //   Clustering (section 2.4)                     Clustering (eq. 10)
+//   Beyond the paper (config.similarity)         SmoothedCorrelation: R-hat from the
+//                                                peak of the time-smoothed curve
 //
 // Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
@@ -34,7 +36,9 @@
 #include "dsp/estimator_config.hpp"
 #include "dsp/incremental_map.hpp"
 #include "dsp/lag_covariance.hpp"
+#include "dsp/null_similarity.hpp"
 #include "dsp/power_iteration_mds.hpp"
+#include "dsp/smoothed_correlation.hpp"
 #include "dsp/status.hpp"
 
 namespace bodyschema::dsp {
@@ -60,7 +64,17 @@ class BodySchemaEstimator {
            arena_bytes<float>(lag_stride(c.max_lag)) +  // R(d) scratch
            IncrementalMap::required_bytes(c.sensor_count) +
            PowerIterationMds::required_bytes(c.sensor_count) +
-           Clustering::required_bytes(c.sensor_count);
+           Clustering::required_bytes(c.sensor_count) +
+           (c.similarity == Similarity::smoothed_curve
+                ? arena_bytes<std::byte>(sizeof(SmoothedCorrelation)) +
+                      SmoothedCorrelation::required_bytes(c.sensor_count, c.max_lag)
+                : 0) +
+           (uses_null(c) ? arena_bytes<std::byte>(sizeof(NullSimilarity)) +
+                               NullSimilarity::required_bytes(c)
+                         : 0);
+  }
+  [[nodiscard]] static constexpr bool uses_null(const EstimatorConfig& c) {
+    return c.similarity == Similarity::smoothed_curve && c.auto_epsilon;
   }
 
   /// Validates `config` and lays out state in `arena` (kArenaAlignment-aligned, at
@@ -98,17 +112,30 @@ class BodySchemaEstimator {
 
   [[nodiscard]] const LagCovariance& covariance() const { return covariance_; }
   [[nodiscard]] const PowerIterationMds& mds() const { return mds_; }
+  /// The smoothed curves: nullptr unless config().similarity is smoothed_curve.
+  [[nodiscard]] const SmoothedCorrelation* smoothed() const { return smoothed_; }
+  /// The null pairs behind the threshold: nullptr unless uses_null(config()).
+  [[nodiscard]] const NullSimilarity* null_similarity() const { return null_; }
+  /// The threshold the last clustering update used: NullSimilarity's once it is ready
+  /// (auto_epsilon), config().epsilon otherwise.
+  [[nodiscard]] float epsilon() const { return epsilon_; }
   /// Evaluates pair (i, j) now (after sync_all()), without touching F-hat (tests, tools).
   PairEstimate evaluate_now(std::size_t i, std::size_t j, std::span<float> r);
 
  private:
   void evaluate_slice(std::size_t phase);
+  bool init_extensions(const EstimatorConfig& config, Arena& carver);
 
   EstimatorConfig config_{};
   LagCovariance covariance_;
   IncrementalMap map_;
   PowerIterationMds mds_;
   Clustering clustering_;
+  // In the arena, and only when the configuration uses them: the microcontroller image
+  // with the paper's method pays two pointers.
+  SmoothedCorrelation* smoothed_ = nullptr;
+  NullSimilarity* null_ = nullptr;
+  float epsilon_ = 0.0f;
   std::span<float> r_scratch_{};
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;

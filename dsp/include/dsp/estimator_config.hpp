@@ -16,6 +16,17 @@ inline constexpr std::size_t kMaxWindow = 4096;   ///< w
 inline constexpr std::size_t kMaxLag = 1024;      ///< T
 inline constexpr std::size_t kMaxDims = 3;
 
+/// What the similarity matrix R-hat (and so the clustering, eq. 10) is built from.
+enum class Similarity : std::uint8_t {
+  /// The paper: the mean of R over all lags (eq. 8), smoothed over time by eq. 9 with
+  /// lambda.
+  paper_mean,
+  /// The peak of the correlation curve smoothed over time lag by lag, each window
+  /// weighted by its standard deviations (SmoothedCorrelation; docs/DESIGN.md). Separates
+  /// independent bodies where eq. 8 cannot; needs 8 bytes per pair and lag.
+  smoothed_curve,
+};
+
 struct EstimatorConfig {
   std::uint16_t sensor_count = 12;    ///< n
   std::uint16_t window = 60;          ///< w, samples per correlation window (eq. 2)
@@ -37,6 +48,14 @@ struct EstimatorConfig {
   /// host (tests/bench/dsp_bench). Off by default: with it I-a no longer fits 64 KiB,
   /// which the microcontroller build needs.
   bool window_cache = false;
+  Similarity similarity = Similarity::paper_mean;
+  /// lambda_s: per-evaluation smoothing rate of the curve for Similarity::smoothed_curve.
+  float similarity_rate = 0.003f;
+  /// Similarity::smoothed_curve only: derive epsilon from time-shifted null pairs
+  /// (NullSimilarity) once they are ready; `epsilon` is used until then.
+  bool auto_epsilon = true;
+  /// D, samples by which the null pairs' partner is delayed; 0 = 4 (w + 2T).
+  std::uint32_t null_shift = 0;
 };
 
 /// Checks a configuration without touching memory. init() calls it first; it is
@@ -57,6 +76,12 @@ struct EstimatorConfig {
   if (c.every < 1) return Status::every_zero;
   if (!(c.learning_rate > 0.0f && c.learning_rate <= 1.0f)) return Status::learning_rate_invalid;
   if (c.dims != 2 && c.dims != 3) return Status::dims_invalid;
+  if (c.similarity != Similarity::paper_mean && c.similarity != Similarity::smoothed_curve) {
+    return Status::similarity_invalid;
+  }
+  if (!(c.similarity_rate > 0.0f && c.similarity_rate <= 1.0f)) {
+    return Status::similarity_rate_invalid;
+  }
   if (c.mds_iterations < 1) return Status::mds_iterations_zero;
   return Status::ok;
 }

@@ -32,6 +32,10 @@ class IncrementalMap {
 
   /// Applies eqs. 7 and 9 to pair (i, j) with a fresh TDOA and similarity.
   void update(std::size_t i, std::size_t j, std::int16_t tdoa, float similarity);
+  /// Eq. 7 for F-hat; R-hat_ij is set to `similarity`, already smoothed by the caller
+  /// (Similarity::smoothed_curve).
+  void update_replacing_similarity(std::size_t i, std::size_t j, std::int16_t tdoa,
+                                   float similarity);
 
   [[nodiscard]] float distance(std::size_t i, std::size_t j) const { return distance_[i * n_ + j]; }
   [[nodiscard]] float similarity(std::size_t i, std::size_t j) const {

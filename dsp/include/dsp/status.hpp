@@ -20,6 +20,8 @@ enum class Status : std::uint8_t {
   learning_rate_invalid, ///< learning rate (lambda) must lie in (0, 1]
   dims_invalid,          ///< dims must be 2 or 3
   mds_iterations_zero,   ///< MDS needs at least one power iteration per update
+  similarity_invalid,    ///< similarity is not a known Similarity method
+  similarity_rate_invalid, ///< similarity_rate (lambda_s) must lie in (0, 1]
   arena_too_small,       ///< the caller's buffer is smaller than required_bytes()
   arena_misaligned,      ///< the caller's buffer is not aligned to kArenaAlignment
 };

@@ -34,8 +34,13 @@ namespace bodyschema::host_sim {
 /// "octahedron" (6: a ring of four at 0 deg). Empty for an unknown name.
 [[nodiscard]] std::vector<Vec3> sphere_layout(std::string_view name);
 
+/// The paper's literal method, or ours with the time-smoothed similarity (issue 7).
+enum class MethodVariant : std::uint8_t { robust, paper };
+
 /// The method's parameters (paper Tables 1 and 2), passed through to the estimator.
 struct MethodParameters {
+  MethodVariant variant = MethodVariant::paper;  ///< [method] variant = "robust" | "paper"
+  double similarity_rate = 0.003;  ///< lambda_s of the smoothed curve (robust only)
   std::uint16_t window = 60;      ///< w, samples per correlation window (eq. 2)
   std::uint16_t max_lag = 90;     ///< T, lags searched in [-T, T] (eq. 3)
   std::uint16_t every = 10;       ///< K, samples between TDOA evaluations

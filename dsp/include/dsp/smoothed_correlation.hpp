@@ -1,0 +1,92 @@
+// SmoothedCorrelation: a similarity that tells bodies apart (beyond the paper; issue 7).
+//
+// The paper's similarity (eq. 8) averages R over all lags of one window and smooths
+// that number over time (eq. 9). Any per-window score smoothed over time converges to
+// its expectation, and for smooth, rectified light signals two independent sensors
+// already have a high expected peak; so no threshold separates two robots
+// (docs/REPRODUCTION.md, Experiment II). What does: smooth the correlation curve itself
+// over time, lag by lag, and take the peak of the smoothed curve. Each window is
+// weighted by the product of the two window standard deviations, which is the same as
+// smoothing the cross-covariance at every lag and dividing by the smoothed product of
+// the standard deviations:
+//
+//   A_ij(d) <- A_ij(d) + lambda_s (sd_i sd_j(d) R_ij(t, d) - A_ij(d))   (= EMA of w^2 C_ij)
+//   B_ij(d) <- B_ij(d) + lambda_s (sd_i sd_j(d)            - B_ij(d))   (= EMA of w^2 sd sd)
+//   S_ij    = max_d A_ij(d) / B_ij(d)
+//
+// with sd = sqrt(w sum x^2 - (sum x)^2) of each window (LagCovariance's spreads). As a
+// ratio of two EMAs started at zero it needs no start-up correction: after one
+// evaluation S is that window's peak R. Independent signals average towards 0 at every
+// lag; signals that keep a consistent delay build a peak that stays. A window with a
+// flat sensor is not folded in (the caller skips it, as for eq. 8).
+//
+// The argmax of A/B over d is a smoothed TDOA too (peak_lag), but it is not used for
+// distances: the delay's sign flips whenever the motion reverses.
+//
+// Memory: 2 floats per pair and lag: pair_count(n) lag_stride(T) 8 bytes, plus one
+// scratch row and one float per pair (I-a: n 12, T 90: 97,152 B; II: n 24, T 120:
+// 547,232 B; n 64, T 90: 2.97 MB) -- too much for the 64 KiB I-a microcontroller
+// image, which keeps the paper's method (docs/FIRMWARE.md).
+// Cost per pair evaluation: O(2T+1), about 6 float operations per lag; one division
+// per lag of a partner per reference instant (the partner's standard deviations).
+// Not interrupt-safe.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "dsp/arena.hpp"
+#include "dsp/estimator_config.hpp"
+#include "dsp/lag_covariance.hpp"
+
+namespace bodyschema::dsp {
+
+class SmoothedCorrelation {
+ public:
+  [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors,
+                                                            std::size_t max_lag) {
+    const std::size_t rows = pair_count(sensors) * lag_stride(max_lag);
+    return 2 * arena_bytes<float>(rows) +                 // A and B per pair and lag
+           arena_bytes<float>(lag_stride(max_lag)) +      // the partner's sd_j(d)
+           arena_bytes<float>(pair_count(sensors)) +      // S per pair
+           arena_bytes<std::int16_t>(pair_count(sensors));  // peak lag per pair
+  }
+
+  bool init(std::size_t sensors, std::size_t max_lag, float rate, Arena& arena);
+
+  /// Folds one evaluation of pair (i, j) into its smoothed curve and returns the new
+  /// S_ij. `r` is R(d) of this evaluation (index d + T, 2T + 1 values), `reference_inv`
+  /// the reference window's 1 / sd_i, `partner` the partner window it was computed from
+  /// (valid, not flat).
+  float update(std::size_t i, std::size_t j, std::span<const float> r, float reference_inv,
+               const PartnerWindow& partner);
+
+  /// S_ij (0 before the first evaluation).
+  [[nodiscard]] float value(std::size_t i, std::size_t j) const {
+    return similarity_[pair_index(i, j)];
+  }
+  /// d at the peak of the smoothed curve (sign as for the TDOA, eq. 3).
+  [[nodiscard]] std::int16_t peak_lag(std::size_t i, std::size_t j) const {
+    return peak_lag_[pair_index(i, j)];
+  }
+  /// The smoothed curve A(d) / B(d) of pair (i, j) into `out` (2T + 1 values; tools).
+  void curve(std::size_t i, std::size_t j, std::span<float> out) const;
+
+ private:
+  void prepare_partner(const PartnerWindow& partner);
+
+  std::span<float> numerator_{};
+  std::span<float> denominator_{};
+  std::span<float> partner_sd_{};
+  std::span<float> similarity_{};
+  std::span<std::int16_t> peak_lag_{};
+  std::size_t lags_ = 0;
+  std::size_t stride_ = 0;
+  std::size_t max_lag_ = 0;
+  float rate_ = 0.0f;
+  std::size_t partner_sensor_ = 0;
+  std::int64_t partner_reference_ = -1;
+};
+
+}  // namespace bodyschema::dsp

@@ -1,0 +1,28 @@
+// The estimator configuration a scenario's [method] table describes, for every host
+// program that takes a scenario's parameters (bodyschema, bodyschema-can, bodyschema-gpio).
+#pragma once
+
+#include <cstdint>
+
+#include "dsp/estimator_config.hpp"
+#include "host_sim/scenario.hpp"
+
+namespace bodyschema::host_sim {
+
+[[nodiscard]] inline dsp::EstimatorConfig estimator_config(const MethodParameters& m,
+                                                           std::uint16_t sensors) {
+  dsp::EstimatorConfig c;
+  c.sensor_count = sensors;
+  c.window = m.window;
+  c.max_lag = m.max_lag;
+  c.every = m.every;
+  c.learning_rate = static_cast<float>(m.learning_rate);
+  c.epsilon = static_cast<float>(m.epsilon);
+  c.dims = m.dims;
+  c.similarity = m.variant == MethodVariant::paper ? dsp::Similarity::paper_mean
+                                                   : dsp::Similarity::smoothed_curve;
+  c.similarity_rate = static_cast<float>(m.similarity_rate);
+  return c;
+}
+
+}  // namespace bodyschema::host_sim

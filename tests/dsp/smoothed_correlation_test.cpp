@@ -1,0 +1,209 @@
+// The similarity beyond the paper: the time-smoothed correlation curve
+// (SmoothedCorrelation), the threshold from time-shifted null pairs (NullSimilarity),
+// and the estimator with Similarity::smoothed_curve.
+#include "dsp/smoothed_correlation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "dsp/body_schema_estimator.hpp"
+#include "dsp/cross_correlation.hpp"
+#include "dsp/null_similarity.hpp"
+#include "support/signals.hpp"
+
+namespace bodyschema::dsp {
+namespace {
+
+std::span<std::byte> aligned(std::vector<std::byte>& v, std::size_t bytes) {
+  void* p = v.data();
+  std::size_t space = v.size();
+  std::align(kArenaAlignment, bytes, p, space);
+  return {static_cast<std::byte*>(p), bytes};
+}
+
+// Two sensors through LagCovariance + correlate(), folded into a SmoothedCorrelation.
+struct TwoSensors {
+  static constexpr std::size_t kWindow = 60, kMaxLag = 20, kEvery = 10;
+  explicit TwoSensors(float rate) {
+    const LagCovarianceConfig lc{2, kWindow, kMaxLag, kEvery, 12, false};
+    const std::size_t bytes =
+        LagCovariance::required_bytes(lc) + SmoothedCorrelation::required_bytes(2, kMaxLag);
+    mem.resize(bytes + 64);
+    Arena arena(aligned(mem, bytes));
+    ok = cov.init(lc, arena) && smooth.init(2, kMaxLag, rate, arena);
+    r.resize(lag_stride(kMaxLag));
+  }
+  // Pushes one frame; every kEvery samples evaluates and folds. Returns true when folded.
+  bool push(std::uint16_t a, std::uint16_t b) {
+    const std::uint16_t f[2] = {a, b};
+    cov.push(f);
+    if (++count % kEvery != 0) return false;
+    const bool ready = cov.ready();
+    const PartnerWindow& partner = cov.prepare_partner(1, ready);
+    cov.catch_up(0, 1);
+    if (!ready) return false;
+    const WindowStats ref = cov.reference_window(0);
+    last = correlate(cov.pair_sums(0, 1), ref, partner, kWindow, kMaxLag, r);
+    if (!last.valid) return false;
+    s = smooth.update(0, 1, std::span<const float>(r.data(), lag_count(kMaxLag)), ref.inv_sd, partner);
+    ++folds;
+    return true;
+  }
+  std::vector<std::byte> mem;
+  LagCovariance cov;
+  SmoothedCorrelation smooth;
+  std::vector<float> r;
+  PairEstimate last;
+  float s = 0.0f;
+  std::size_t count = 0, folds = 0;
+  bool ok = false;
+};
+
+TEST(SmoothedCorrelation, FirstEvaluationIsThatWindowsPeak) {
+  // A ratio of two EMAs started at zero: after one fold S is the window's own peak R.
+  TwoSensors t(0.003f);
+  ASSERT_TRUE(t.ok);
+  const auto a = test::band_limited_noise(4000, 0.95, 7);
+  for (std::size_t s = 10; t.folds == 0; ++s) {
+    t.push(test::to_code(2048 + 600 * a[s]), test::to_code(2048 + 600 * a[s - 3]));
+  }
+  EXPECT_NEAR(t.s, t.last.peak, 1e-5f);
+  EXPECT_EQ(t.smooth.peak_lag(0, 1), t.last.tdoa);
+}
+
+TEST(SmoothedCorrelation, ConsistentDelayBuildsAPeakAtThatDelay) {
+  TwoSensors t(0.01f);
+  ASSERT_TRUE(t.ok);
+  const auto a = test::band_limited_noise(20000, 0.95, 8);
+  const auto noise = test::band_limited_noise(20000, 0.0, 9);
+  for (std::size_t s = 10; s < 20000; ++s) {
+    t.push(test::to_code(2048 + 600 * a[s] + 30 * noise[s]), test::to_code(2048 + 600 * a[s - 5]));
+  }
+  EXPECT_GT(t.s, 0.9f);
+  // x_j(t) = x_i(t - 5): j sees every change 5 samples after i, so x_i(t) matches
+  // x_j(t + 5): tdoa = -5 (dsp/cross_correlation.hpp).
+  EXPECT_EQ(t.smooth.peak_lag(0, 1), -5);
+  std::vector<float> curve(lag_count(TwoSensors::kMaxLag));
+  t.smooth.curve(0, 1, curve);
+  EXPECT_FLOAT_EQ(*std::max_element(curve.begin(), curve.end()), t.s);
+}
+
+TEST(SmoothedCorrelation, IndependentSignalsFallWhileTheSmoothedPeakRStaysHigh) {
+  // The reason for the method: every window of two independent smooth signals has a
+  // high peak R somewhere in [-T, T], so smoothing the per-window peak (or any
+  // per-window score) stays high; smoothing the curve first averages it out.
+  TwoSensors t(0.01f);
+  ASSERT_TRUE(t.ok);
+  const auto a = test::band_limited_noise(60000, 0.97, 10);
+  const auto b = test::band_limited_noise(60000, 0.97, 11);
+  double peak_mean = 0.0;
+  std::size_t peaks = 0;
+  for (std::size_t s = 0; s < 60000; ++s) {
+    if (t.push(test::to_code(2048 + 600 * a[s]), test::to_code(2048 + 600 * b[s])) && s > 30000) {
+      peak_mean += t.last.peak;
+      ++peaks;
+    }
+  }
+  ASSERT_GT(peaks, 100U);
+  peak_mean /= static_cast<double>(peaks);
+  EXPECT_GT(peak_mean, 0.4);
+  EXPECT_LT(t.s, 0.3f);
+}
+
+EstimatorConfig robust_config(std::uint16_t n) {
+  EstimatorConfig c;
+  c.sensor_count = n;
+  c.window = 60;
+  c.max_lag = 20;
+  c.similarity = Similarity::smoothed_curve;
+  c.similarity_rate = 0.01f;
+  c.epsilon = 0.1f;  // used only until the null pairs are ready
+  return c;
+}
+
+TEST(NullSimilarity, ReadyOnlyAfterTheDelayAndMinimumEvaluations) {
+  const EstimatorConfig c = robust_config(4);
+  std::vector<std::byte> mem(NullSimilarity::required_bytes(c) + 64);
+  Arena arena(aligned(mem, NullSimilarity::required_bytes(c)));
+  NullSimilarity null;
+  ASSERT_TRUE(null.init(c, arena));
+  EXPECT_EQ(null.delay(), 4U * (60U + 40U));
+  const auto a = test::band_limited_noise(6000, 0.95, 12);
+  std::vector<std::uint16_t> frame(4);
+  // Needs D samples before any null pair has a partner, then w + 2T to fill its
+  // windows, then kMinEvaluations evaluations K samples apart.
+  const std::size_t earliest = null.delay() + 60 + 40 + NullSimilarity::kMinEvaluations * 10 - 20;
+  for (std::uint64_t u = 0; u < 6000; ++u) {
+    for (std::size_t k = 0; k < 4; ++k) frame[k] = test::to_code(2048 + 600 * a[u + 0 * k]);
+    null.push(frame, u);
+    if (u < earliest) {
+      ASSERT_FALSE(null.ready()) << u;
+    }
+  }
+  EXPECT_TRUE(null.ready());
+  EXPECT_GT(null.threshold(), 0.0f);
+  EXPECT_LE(null.threshold(), 1.0f);
+}
+
+TEST(BodySchemaEstimator, SmoothedSimilarityAndNullThresholdSeparateTwoIndependentGroups) {
+  for (bool one_group : {false, true}) {
+    const EstimatorConfig c = robust_config(8);
+    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
+    BodySchemaEstimator est;
+    ASSERT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
+    ASSERT_NE(est.smoothed(), nullptr);
+    ASSERT_NE(est.null_similarity(), nullptr);
+    const std::size_t steps = 12000;
+    const auto a = test::band_limited_noise(steps + 64, 0.97, 31);
+    const auto b = test::band_limited_noise(steps + 64, 0.97, 32);
+    const auto noise = test::band_limited_noise(8 * (steps + 64), 0.0, 33);
+    std::vector<std::uint16_t> frame(8);
+    for (std::size_t s = 0; s < steps; ++s) {
+      for (std::size_t k = 0; k < 8; ++k) {
+        const auto& src = (k < 4 || one_group) ? a : b;
+        frame[k] = test::to_code(2048.0 + 500.0 * src[s + 10 - (k % 4) * 2] + 20.0 * noise[8 * s + k]);
+      }
+      est.push(frame);
+    }
+    ASSERT_TRUE(est.null_similarity()->ready());
+    // The threshold came from the null pairs, not the fixed fallback.
+    EXPECT_NE(est.epsilon(), c.epsilon);
+    EXPECT_GT(est.epsilon(), 0.0f);
+    EXPECT_LT(est.epsilon(), 1.0f);
+    EXPECT_EQ(est.cluster_count(), one_group ? 1U : 2U) << "epsilon " << est.epsilon();
+    if (!one_group) {
+      for (std::size_t k = 1; k < 4; ++k) EXPECT_EQ(est.labels()[k], est.labels()[0]);
+      for (std::size_t k = 5; k < 8; ++k) EXPECT_EQ(est.labels()[k], est.labels()[4]);
+      EXPECT_NE(est.labels()[0], est.labels()[4]);
+      EXPECT_LT(est.similarity(0, 4), est.epsilon());
+    }
+    EXPECT_GT(est.similarity(0, 1), est.epsilon());
+  }
+}
+
+TEST(BodySchemaEstimator, PaperMethodAllocatesNoSmoothingState) {
+  EstimatorConfig paper = robust_config(12);
+  paper.similarity = Similarity::paper_mean;
+  EstimatorConfig robust = robust_config(12);
+  EXPECT_EQ(BodySchemaEstimator::required_bytes(robust) - BodySchemaEstimator::required_bytes(paper),
+            arena_bytes<std::byte>(sizeof(SmoothedCorrelation)) +
+                SmoothedCorrelation::required_bytes(12, 20) +
+                arena_bytes<std::byte>(sizeof(NullSimilarity)) + NullSimilarity::required_bytes(robust));
+  std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(paper) + 64);
+  BodySchemaEstimator est;
+  ASSERT_EQ(est.init(paper, aligned(mem, BodySchemaEstimator::required_bytes(paper))), Status::ok);
+  EXPECT_EQ(est.smoothed(), nullptr);
+  EXPECT_EQ(est.null_similarity(), nullptr);
+  robust.auto_epsilon = false;
+  std::vector<std::byte> mem2(BodySchemaEstimator::required_bytes(robust) + 64);
+  ASSERT_EQ(est.init(robust, aligned(mem2, BodySchemaEstimator::required_bytes(robust))), Status::ok);
+  EXPECT_NE(est.smoothed(), nullptr);
+  EXPECT_EQ(est.null_similarity(), nullptr);
+}
+
+}  // namespace
+}  // namespace bodyschema::dsp
