@@ -26,3 +26,30 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/uml/CMakeLists.txt)
   add_subdirectory(uml)
 endif()
+
+if(TARGET bodyschema_gpio_firmware)
+  # The message for a chip that is not there, from the program (real libgpiod).
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/no_such_chip.toml
+       "chip = \"bodyschema-no-such-chip\"\nsample_period_us = 1000\nlines = [0, 1]\n")
+  add_test(NAME gpio_missing_chip_message
+    COMMAND sh -c "$<TARGET_FILE:bodyschema_gpio_firmware> --config ${CMAKE_CURRENT_BINARY_DIR}/no_such_chip.toml 2>&1; test $? -eq 2" )
+  set_tests_properties(gpio_missing_chip_message PROPERTIES LABELS "${GPIO_LABELS}"
+    PASS_REGULAR_EXPRESSION "gpio chip 'bodyschema-no-such-chip': no such chip\\. List the chips with 'gpiodetect'")
+  # Config errors from the program name the file and line.
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_key.toml "chip = \"gpiochip0\"\nsample_period_us = 1000\nline = [0]\n")
+  add_test(NAME gpio_config_error_message
+    COMMAND sh -c "$<TARGET_FILE:bodyschema_gpio_firmware> --config ${CMAKE_CURRENT_BINARY_DIR}/bad_key.toml 2>&1; test $? -eq 2")
+  set_tests_properties(gpio_config_error_message PROPERTIES LABELS "${GPIO_LABELS}"
+    PASS_REGULAR_EXPRESSION "bad_key\\.toml:3: unknown key 'line'")
+  # Real hardware (a /dev/gpiochipN and BODYSCHEMA_GPIO_HW_CONFIG), else skipped with why.
+  add_test(NAME gpio_hw COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gpio_hw_test.sh $<TARGET_FILE:bodyschema_gpio_firmware>
+    ${CMAKE_CURRENT_BINARY_DIR}/hw)
+  set_tests_properties(gpio_hw PROPERTIES LABELS "gpio_hw;hal" SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+if(TARGET bodyschema_gpio_firmware AND TARGET bodyschema_can_firmware AND TARGET bodyschema_can_node)
+  add_test(NAME gpio_schema_csv_matches_can
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/schema_csv_compare.sh $<TARGET_FILE:bodyschema_can_firmware>
+            $<TARGET_FILE:bodyschema_can_node> $<TARGET_FILE:bodyschema_gpio_firmware>
+            ${CMAKE_CURRENT_BINARY_DIR}/schema_csv)
+  set_tests_properties(gpio_schema_csv_matches_can PROPERTIES LABELS "${GPIO_LABELS};integration" TIMEOUT 300)
+endif()

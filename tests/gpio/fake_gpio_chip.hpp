@@ -80,6 +80,9 @@ class FakeGpioChip final : public hal::gpiod::GpioChipPort {
   hal::gpiod::mcp3x08::Mcp3x08Model* adc = nullptr;
   std::uint32_t cs = 0, clk = 0, mosi = 0, miso = 0;
   int miso_floating = 1;  // MISO with nothing driving it (pull-up)
+  // Or any device: called after every change of an output line (it may set physical[]).
+  void (*on_output)(void* ctx, FakeGpioChip& chip) = nullptr;
+  void* on_output_ctx = nullptr;
 
   void script(std::int64_t arrival_ns, std::int64_t t_ns, std::uint32_t offset, int physical_after) {
     script_[script_count_++] = Scripted{arrival_ns, t_ns, offset, physical_after};
@@ -165,10 +168,11 @@ class FakeGpioChip final : public hal::gpiod::GpioChipPort {
   void drive(std::uint32_t offset, int v) {
     const int before = physical[offset];
     physical[offset] = v;
+    if (offset == clk && v == 1 && before == 0) ++clk_rises;
     if (adc != nullptr && (offset == cs || offset == clk || offset == mosi)) {
-      if (offset == clk && v == 1 && before == 0) ++clk_rises;
       adc->update(physical[cs] != 0, physical[clk] != 0, physical[mosi] != 0);
     }
+    if (on_output != nullptr && v != before) on_output(on_output_ctx, *this);
   }
   int handle_of(std::uint32_t offset) const {
     for (std::size_t h = 0; h < request_count; ++h) {

@@ -145,6 +145,7 @@ int LibgpiodChipPort::read_events(std::int64_t timeout_ns, std::span<EdgeEvent> 
   gpiod_line_bulk ready;
   gpiod_line_bulk_init(&ready);
   const int w = gpiod_line_event_wait_bulk(&impl_->event_bulk, &timeout, &ready);
+  if (w < 0 && errno == EINTR) return 0;  // a signal (SIGINT, SIGTERM): the caller decides
   if (w <= 0) {
     if (w < 0) error_ = PortError{PortOp::read_events, errno, 0, {}};
     return w;

@@ -76,6 +76,8 @@ class Mcp3x08Model {
 
   [[nodiscard]] int dout() const { return dout_; }
   [[nodiscard]] std::uint64_t conversions() const { return conversions_; }
+  /// Commands received (start bit to D0); the value is taken on falling edge 6, after.
+  [[nodiscard]] std::uint64_t commands() const { return commands_; }
   /// The channel and mode of the last conversion started.
   [[nodiscard]] int last_channel() const { return channel_; }
   [[nodiscard]] bool last_single_ended() const { return single_ended_; }
@@ -97,6 +99,7 @@ class Mcp3x08Model {
         if (++command_bits_ == 4) {  // SGL/DIFF, D2, D1, D0: sampling has begun
           single_ended_ = (command_ & 8) != 0;
           channel_ = command_ & 7;
+          ++commands_;
           state_ = State::sampling;
         }
         break;
@@ -165,6 +168,7 @@ class Mcp3x08Model {
   std::uint16_t held_ = 0;
   int next_bit_ = 0;
   std::uint64_t conversions_ = 0;
+  std::uint64_t commands_ = 0;
 };
 
 }  // namespace bodyschema::hal::gpiod::mcp3x08
