@@ -8,6 +8,7 @@ endif()
 
 set(GPIO_LABELS "gpio_unit;unit;hal")
 bodyschema_test(gpio_config_test SOURCES gpio_config_test.cpp LABELS ${GPIO_LABELS} LIBS bodyschema::hal_gpiod_core)
+target_compile_definitions(gpio_config_test PRIVATE BODYSCHEMA_GPIO_EXAMPLES="${PROJECT_SOURCE_DIR}/hal/gpiod/examples")
 bodyschema_test(gpio_edge_source_test SOURCES gpio_edge_source_test.cpp LABELS ${GPIO_LABELS}
   LIBS bodyschema::hal_gpiod_core)
 bodyschema_test(gpio_spi_adc_source_test SOURCES gpio_spi_adc_source_test.cpp LABELS ${GPIO_LABELS}

@@ -138,6 +138,15 @@ TEST(GpioConfig, ErrorsNameTheFileTheLineAndTheKey) {
             "robot.toml:4: [spi] is for mode = \"spi_adc\"");
 }
 
+TEST(GpioConfig, TheShippedExamplesParse) {
+  for (const char* name : {"rpi_lm393_edges.toml", "rpi_mcp3008.toml", "gpio_sim_edges.toml"}) {
+    GpioConfig c;
+    std::string err;
+    EXPECT_TRUE(load_gpio_config(std::string(BODYSCHEMA_GPIO_EXAMPLES) + "/" + name, c, err)) << err;
+    EXPECT_GT(c.sensor_count, 0U) << name;
+  }
+}
+
 TEST(GpioConfig, AMissingFileIsNamed) {
   GpioConfig c;
   std::string err;
