@@ -78,7 +78,11 @@ void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
   if (phase + 1 == config_.every && covariance_.ready()) {
     mds_.update(map_.distances(), config_.mds_iterations);
     epsilon_ = null_ != nullptr && null_->ready() ? null_->threshold() : config_.epsilon;
-    clustering_.update(map_.similarities(), epsilon_);
+    if (epsilon_ < NullSimilarity::kUndecidable) {
+      clustering_.update(map_.similarities(), epsilon_);
+    } else {
+      ++counters_.clustering_held;  // independent-looking pairs as similar as any: no evidence
+    }
     ++counters_.mds_updates;
   }
 }

@@ -15,7 +15,9 @@ static_assert(std::is_trivially_destructible_v<LagCovariance> &&
 bool NullSimilarity::init(const EstimatorConfig& config, Arena& arena) {
   const std::size_t n = config.sensor_count;
   shift_ = shift(config);
-  delay_line_ = arena.take<std::uint16_t>(n * (shift_ + 1));
+  step_ = delay_step(config);
+  slots_ = max_delay(config) + 1;
+  delay_line_ = arena.take<std::uint16_t>(n * slots_);
   const std::span<std::byte> cov = arena.take<std::byte>(n * sizeof(LagCovariance));
   const std::span<std::byte> smooth = arena.take<std::byte>(n * sizeof(SmoothedCorrelation));
   if (arena.failed()) {
@@ -40,8 +42,9 @@ bool NullSimilarity::init(const EstimatorConfig& config, Arena& arena) {
   every_ = config.every;
   window_ = config.window;
   max_lag_ = config.max_lag;
+  warmup_ = warmup_evaluations(config);
   const float pairs = static_cast<float>(pair_count(n));
-  quantile_ = std::sqrt(2.0f * natural_log(pairs > 1.0f ? pairs : 2.0f));
+  quantile_ = std::sqrt(2.0f * natural_log((pairs > 1.0f ? pairs : 2.0f)));
   threshold_ = 1.0f;
   // Memory of the pooled null: kPoolHorizons smoothing horizons (1 / lambda_s
   // evaluations) of every null pair.
@@ -56,19 +59,19 @@ void NullSimilarity::push(std::span<const std::uint16_t> codes, std::uint64_t u)
   if (codes.size() != n_) {
     return;
   }
-  const std::size_t slots = shift_ + 1;
-  std::uint16_t* now = delay_line_.data() + static_cast<std::size_t>(u % slots) * n_;
+  std::uint16_t* now = delay_line_.data() + static_cast<std::size_t>(u % slots_) * n_;
   for (std::size_t k = 0; k < n_; ++k) {
     now[k] = codes[k];
   }
-  if (u < shift_) {
-    return;  // the delayed partners have no samples yet
-  }
-  // The slot written D pushes ago: u - D = u + 1 (mod D + 1).
-  const std::uint16_t* then = delay_line_.data() + static_cast<std::size_t>((u + 1) % slots) * n_;
   const std::size_t phase = static_cast<std::size_t>(u % every_);
   bool evaluated = false;
   for (std::size_t m = 0; m < n_; ++m) {
+    const std::size_t delay = shift_ + m * step_;
+    if (u < delay) {
+      break;  // this pair's (and every later pair's) delayed partner has no samples yet
+    }
+    const std::uint16_t* then =
+        delay_line_.data() + static_cast<std::size_t>((u - delay) % slots_) * n_;
     LagCovariance& cov = covariance_[m];
     const std::uint16_t frame[2] = {codes[m], then[(m + 1) % n_]};
     cov.push(frame);
@@ -87,7 +90,7 @@ void NullSimilarity::push(std::span<const std::uint16_t> codes, std::uint64_t u)
       const float value = smoothed_[m].update(
           0, 1, std::span<const float>(r_.data(), lag_count(max_lag_)), reference.inv_sd, partner);
       ++evaluations_[m];
-      if (evaluations_[m] >= kMinEvaluations) {
+      if (evaluations_[m] >= warmup_) {
         fold(value);
       }
       evaluated = true;
@@ -100,7 +103,7 @@ void NullSimilarity::push(std::span<const std::uint16_t> codes, std::uint64_t u)
 
 bool NullSimilarity::ready() const {
   for (std::size_t m = 0; m < n_; ++m) {
-    if (evaluations_[m] < kMinEvaluations) {
+    if (evaluations_[m] < warmup_) {
       return false;
     }
   }

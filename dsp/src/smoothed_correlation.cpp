@@ -41,25 +41,35 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
   float* b = denominator_.data() + p * stride_;
   const float sd_i = 1.0f / reference_inv;
   const float rate = rate_;
-  // Peak of a / b by cross-multiplication (b > 0 once folded): a[l] b* > a* b[l].
-  // Ties keep the lag nearest to d = 0, then the negative one, as for the TDOA.
-  std::size_t best = max_lag_;
   for (std::size_t l = 0; l < lags_; ++l) {
     const float weight = sd_i * partner_sd_[l];
     a[l] += rate * (weight * r[l] - a[l]);
     b[l] += rate * (weight - b[l]);
   }
-  float best_a = a[best];
-  float best_b = b[best];
-  for (std::size_t delta = 1; delta <= max_lag_; ++delta) {
+  // The highest interior local maximum of a / b (compared by cross-multiplication,
+  // b > 0 once folded). A curve that keeps rising to d = +-T has its maximum outside
+  // the lags searched: slowly varying independent signals do that, a delay does not,
+  // so the ends never count. Ties keep the lag nearest to d = 0, then the negative one.
+  const auto above = [&](std::size_t x, std::size_t y) { return a[x] * b[y] > a[y] * b[x]; };
+  const auto is_peak = [&](std::size_t l) {
+    return l > 0 && l + 1 < lags_ && !above(l - 1, l) && !above(l + 1, l);
+  };
+  std::size_t best = lags_;  // none yet
+  for (std::size_t delta = 0; delta < max_lag_; ++delta) {
     for (const std::size_t l : {max_lag_ - delta, max_lag_ + delta}) {
-      if (a[l] * best_b > best_a * b[l]) {
+      if (is_peak(l) && (best == lags_ || above(l, best))) {
         best = l;
-        best_a = a[l];
-        best_b = b[l];
       }
+      if (delta == 0) break;
     }
   }
+  if (best == lags_) {
+    similarity_[p] = 0.0f;  // monotone over the whole range: no delay seen
+    peak_lag_[p] = 0;
+    return 0.0f;
+  }
+  const float best_a = a[best];
+  const float best_b = b[best];
   const float s = best_b > 0.0f ? best_a / best_b : 0.0f;
   similarity_[p] = s;
   peak_lag_[p] = static_cast<std::int16_t>(static_cast<std::int32_t>(best) -

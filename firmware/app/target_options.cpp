@@ -153,6 +153,8 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
     ++k;
   }
   dsp::EstimatorConfig& c = out.config;
+  // Targets default to the paper's similarity: it is what fits the images' RAM.
+  c.similarity = dsp::Similarity::paper_mean;
   for (; k < count; ++k) {
     const std::string_view option(tokens[k]);
     if (k + 1 >= count) return err.fail("option '", option, "' needs a value");
@@ -178,6 +180,14 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       ok = parse_integer(value, c.max_lag);
     } else if (option == "--every") {
       ok = parse_integer(value, c.every);
+    } else if (option == "--method") {
+      if (std::string_view(value) == "paper") {
+        c.similarity = dsp::Similarity::paper_mean;
+      } else if (std::string_view(value) == "robust") {
+        c.similarity = dsp::Similarity::smoothed_curve;
+      } else {
+        return err.fail("--method '", value, "': expected paper or robust");
+      }
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

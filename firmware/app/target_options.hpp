@@ -12,6 +12,8 @@
 //     --sensors N           n; must match the stream's header (default: the header's)
 //     --window W --max-lag T --every K --learning-rate L --epsilon E --dims D
 //                           the method (defaults: the paper's I-a, dsp::EstimatorConfig{})
+//     --method paper|robust the similarity (default paper: the smoothed curves of robust
+//                           need more RAM than the I-a and I-b images have)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //
 // Floats (L, E) are decimals of at most 7 significant digits with an exponent within

@@ -74,6 +74,9 @@ constexpr dsp::EstimatorConfig largest_config() {
   c.window = BODYSCHEMA_FW_MAX_WINDOW;
   c.max_lag = BODYSCHEMA_FW_MAX_LAG;
   c.every = BODYSCHEMA_FW_MAX_EVERY;
+  // The paper's similarity: the smoothed curves need 8 bytes per pair and lag
+  // (docs/FIRMWARE.md), more than these images' RAM.
+  c.similarity = dsp::Similarity::paper_mean;
   return c;
 }
 constexpr dsp::EstimatorConfig kLargest = largest_config();

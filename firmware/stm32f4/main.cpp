@@ -36,7 +36,13 @@ namespace fw = bodyschema::firmware;
 namespace hal = bodyschema::hal;
 namespace semihost = bodyschema::hal::semihost;
 
-constexpr dsp::EstimatorConfig kConfig{};  // the paper's I-a
+// The paper's I-a, with the paper's similarity: the smoothed curves (8 bytes per pair
+// and lag, docs/FIRMWARE.md) do not fit the F446's 128 KB beside the lag sums.
+constexpr dsp::EstimatorConfig kConfig = [] {
+  dsp::EstimatorConfig c;
+  c.similarity = dsp::Similarity::paper_mean;
+  return c;
+}();
 constexpr std::uint32_t kPeriodUs = 64'000;
 constexpr std::size_t kFramesPerHalf = 8;  // an interrupt every 8 frames (0.5 s)
 constexpr std::uint32_t kPublishEvery = 1000;

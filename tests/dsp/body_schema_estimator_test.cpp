@@ -87,8 +87,12 @@ TEST(BodySchemaEstimator, ArenaTooSmallOrMisalignedIsRejected) {
 }
 
 TEST(BodySchemaEstimator, StaticEstimatorOwnsExactlyRequiredBytes) {
-  constexpr EstimatorConfig kPaperIa{};
-  StaticBodySchemaEstimator<kPaperIa> est;
+  constexpr EstimatorConfig kPaperIa = [] {
+    EstimatorConfig c;
+    c.similarity = Similarity::paper_mean;
+    return c;
+  }();
+  static StaticBodySchemaEstimator<kPaperIa> est;
   EXPECT_EQ(est.init(), Status::ok);
   EXPECT_EQ(sizeof(est) >= BodySchemaEstimator::required_bytes(kPaperIa), true);
   // Paper I-a state: the documented figure (docs/DESIGN.md) is this number.
@@ -157,6 +161,7 @@ TEST(BodySchemaEstimator, TwoIndependentGroupsGiveTwoClustersOneGroupGivesOne) {
   // signals vary slowly compared with the lag range.
   for (bool one_group : {false, true}) {
     EstimatorConfig c;
+    c.similarity = Similarity::paper_mean;
     c.sensor_count = 8;
     c.window = 60;
     c.max_lag = 20;

@@ -132,11 +132,13 @@ TEST(NullSimilarity, ReadyOnlyAfterTheDelayAndMinimumEvaluations) {
   NullSimilarity null;
   ASSERT_TRUE(null.init(c, arena));
   EXPECT_EQ(null.delay(), 4U * (60U + 40U));
+  EXPECT_EQ(NullSimilarity::max_delay(c), 4U * (60U + 40U) + 3U * (60U + 40U));
   const auto a = test::band_limited_noise(6000, 0.95, 12);
   std::vector<std::uint16_t> frame(4);
   // Needs D samples before any null pair has a partner, then w + 2T to fill its
-  // windows, then kMinEvaluations evaluations K samples apart.
-  const std::size_t earliest = null.delay() + 60 + 40 + NullSimilarity::kMinEvaluations * 10 - 20;
+  // windows, then one smoothing horizon of evaluations K samples apart.
+  const std::size_t earliest =
+      NullSimilarity::max_delay(c) + 60 + 40 + NullSimilarity::warmup_evaluations(c) * 10 - 20;
   for (std::uint64_t u = 0; u < 6000; ++u) {
     for (std::size_t k = 0; k < 4; ++k) frame[k] = test::to_code(2048 + 600 * a[u + 0 * k]);
     null.push(frame, u);

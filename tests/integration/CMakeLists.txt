@@ -4,7 +4,7 @@ target_link_libraries(paper_scenarios_test PRIVATE GTest::gtest GTest::gtest_mai
 target_include_directories(paper_scenarios_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 bodyschema_warnings(paper_scenarios_test)
 
-add_test(NAME paper_scenarios COMMAND paper_scenarios_test --gtest_filter=-*Ib*)
+add_test(NAME paper_scenarios COMMAND paper_scenarios_test --gtest_filter=-*Ib*:*EveryRun*)
 set_tests_properties(paper_scenarios PROPERTIES LABELS "integration" TIMEOUT 900)
 
 # Known gap, kept visible: the literal method does not reach the I-b acceptance bar
@@ -13,3 +13,9 @@ set_tests_properties(paper_scenarios PROPERTIES LABELS "integration" TIMEOUT 900
 # host_sim/README.md ("Why I-b does not reach the paper's 0.2").
 add_test(NAME paper_scenarios_ib COMMAND paper_scenarios_test --gtest_filter=*Ib*)
 set_tests_properties(paper_scenarios_ib PROPERTIES LABELS "integration;known_gap" TIMEOUT 900)
+
+# Known gap: Experiment II with the robust similarity finds and keeps the right
+# partition within the issue's 8,000 / 2,000 steps on 7 of 10 seeds, not all
+# (docs/REPRODUCTION.md).
+add_test(NAME paper_scenarios_ii_bar COMMAND paper_scenarios_test --gtest_filter=*EveryRun*)
+set_tests_properties(paper_scenarios_ii_bar PROPERTIES LABELS "integration;known_gap" TIMEOUT 900)

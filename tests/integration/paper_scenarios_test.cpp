@@ -7,10 +7,12 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "app/application.hpp"
 #include "dsp/body_schema_estimator.hpp"
+#include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
 #include "host_sim/simulated_source.hpp"
 #include "report_sink.hpp"
@@ -27,14 +29,7 @@ Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
   host_sim::Scenario scenario = host_sim::load_scenario(name);
   scenario.steps = steps;
   host_sim::SimulatedSource sim(scenario, seed);
-  dsp::EstimatorConfig c;
-  c.sensor_count = sim.sensor_count();
-  c.window = scenario.method.window;
-  c.max_lag = scenario.method.max_lag;
-  c.every = scenario.method.every;
-  c.learning_rate = static_cast<float>(scenario.method.learning_rate);
-  c.epsilon = static_cast<float>(scenario.method.epsilon);
-  c.dims = scenario.method.dims;
+  const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   std::vector<float> truth(static_cast<std::size_t>(c.sensor_count) * c.dims);
   const auto t = sim.truth_positions();
   for (std::size_t i = 0; i < t.size(); ++i)
@@ -86,6 +81,88 @@ TEST(PaperScenarios, IbQuadrupedHeadIn3dWithinPointTwentyFiveBy10000Steps) {
   const double e = procrustes_at(o, 10000);
   std::printf("ib_walk: procrustes %.4f at 10000 steps\n", e);
   EXPECT_LE(e, 0.25);
+}
+
+// Experiment II: whether the clustering is the true partition (K1 and K2 joined, then
+// apart from 50,000 to 100,000 steps, then joined again), every 100 steps.
+struct PartitionTrack {
+  std::uint64_t release_found = 0;    ///< steps after 50,000 until right and kept right
+  std::uint64_t reconnect_found = 0;  ///< steps after 100,000 until right and kept right
+  double right_free = 0.0;            ///< share of the free phase with the right partition
+  double right_rejoined = 0.0;
+};
+
+bool same_partition(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) {
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = i + 1; j < a.size(); ++j)
+      if ((a[i] == a[j]) != (b[i] == b[j])) return false;
+  return true;
+}
+
+PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant) {
+  host_sim::Scenario scenario = host_sim::load_scenario("ii_two_robots");
+  scenario.method.variant = variant;
+  host_sim::SimulatedSource sim(scenario, seed);
+  const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
+  const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);
+  std::vector<std::byte> mem(bytes + dsp::kArenaAlignment);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(dsp::kArenaAlignment, bytes, p, space);
+  dsp::BodySchemaEstimator est;
+  EXPECT_EQ(est.init(c, {static_cast<std::byte*>(p), bytes}), dsp::Status::ok);
+  firmware::ReportSink sink({}, c.dims, {});
+  firmware::Application app(sim, sink, est, {.publish_every = 1000, .max_samples = 0});
+  std::uint64_t last_wrong_free = 50000, last_wrong_rejoined = 100000;
+  std::size_t free_rows = 0, free_right = 0, re_rows = 0, re_right = 0;
+  while (app.step()) {
+    const std::uint64_t step = est.counters().samples;
+    if (step % 100 != 0) continue;
+    const bool right = same_partition(est.labels(), sim.partition_at(step - 1).labels);
+    if (step > 50000 && step <= 100000) {
+      ++free_rows;
+      if (right) ++free_right; else last_wrong_free = step;
+    } else if (step > 100000) {
+      ++re_rows;
+      if (right) ++re_right; else last_wrong_rejoined = step;
+    }
+  }
+  EXPECT_EQ(est.counters().samples, 150000U);
+  return {last_wrong_free - 50000 + 100, last_wrong_rejoined - 100000 + 100,
+          static_cast<double>(free_right) / static_cast<double>(free_rows),
+          static_cast<double>(re_right) / static_cast<double>(re_rows)};
+}
+
+// What the robust similarity (SmoothedCorrelation + NullSimilarity threshold) achieves
+// on Experiment II, against the literal eq. 8 method on the same seed. Measured over
+// 10 seeds (docs/REPRODUCTION.md): right 83-98 % of the free phase, rejoined within
+// 1,100-2,200 steps; the literal method is right under 15 % of the free phase.
+TEST(PaperScenarios, IiRobustSimilarityTellsTheTwoRobotsApart) {
+  const PartitionTrack robust = track_ii(1, host_sim::MethodVariant::robust);
+  const PartitionTrack paper = track_ii(1, host_sim::MethodVariant::paper);
+  std::printf("ii seed 1 robust: right %.0f %% of the free phase (kept from +%llu), rejoined "
+              "from +%llu (right %.0f %% after); paper: right %.0f %% of the free phase\n",
+              100 * robust.right_free, static_cast<unsigned long long>(robust.release_found),
+              static_cast<unsigned long long>(robust.reconnect_found), 100 * robust.right_rejoined,
+              100 * paper.right_free);
+  EXPECT_GE(robust.right_free, 0.8);
+  EXPECT_LE(robust.reconnect_found, 3000U);
+  EXPECT_GE(robust.right_rejoined, 0.9);
+  EXPECT_LT(paper.right_free, 0.3);
+}
+
+// The bar, not met yet on every seed (known_gap): the right partition within
+// 8,000 steps of the release and within 2,000 of the reconnection, and kept.
+TEST(PaperScenarios, IiPartitionWithin8000AfterReleaseAnd2000AfterReconnectionEveryRun) {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const PartitionTrack t = track_ii(seed, host_sim::MethodVariant::robust);
+    std::printf("ii seed %llu: release +%llu, reconnection +%llu\n",
+                static_cast<unsigned long long>(seed),
+                static_cast<unsigned long long>(t.release_found),
+                static_cast<unsigned long long>(t.reconnect_found));
+    EXPECT_LE(t.release_found, 8000U) << "seed " << seed;
+    EXPECT_LE(t.reconnect_found, 2000U) << "seed " << seed;
+  }
 }
 
 }  // namespace

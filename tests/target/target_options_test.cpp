@@ -44,6 +44,18 @@ TEST(TargetOptions, DefaultsAreTheRunCommandAndThePapersIa) {
   EXPECT_EQ(p.options.config.max_lag, ia.max_lag);
   EXPECT_EQ(p.options.config.every, ia.every);
   EXPECT_EQ(p.options.config.learning_rate, ia.learning_rate);
+  // The images run the paper's similarity unless asked (RAM; firmware/app/target_options.hpp).
+  EXPECT_EQ(p.options.config.similarity, dsp::Similarity::paper_mean);
+}
+
+TEST(TargetOptions, MethodSelectsTheSimilarity) {
+  EXPECT_EQ(parse("image.elf --method robust").options.config.similarity,
+            dsp::Similarity::smoothed_curve);
+  EXPECT_EQ(parse("image.elf --method paper").options.config.similarity,
+            dsp::Similarity::paper_mean);
+  const Parsed bad = parse("image.elf --method fancy");
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(std::string(bad.error).find("expected paper or robust"), std::string::npos) << bad.error;
 }
 
 TEST(TargetOptions, EveryOption) {

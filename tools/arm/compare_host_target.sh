@@ -92,7 +92,7 @@ awk -F, -v OFS=, '
 if [[ $update_golden == 1 ]]; then
   mkdir -p tests/target/data
   cp "$stream" tests/target/data/ia_avoid_3000.csv
-  "$host_bin" --no-progress replay tests/target/data/ia_avoid_3000.csv \
+  "$host_bin" --no-progress replay tests/target/data/ia_avoid_3000.csv --method paper \
     --dump tests/target/data/ia_avoid_3000.schema.txt >/dev/null
   echo "compare_host_target: rewrote tests/target/data/ia_avoid_3000.{csv,schema.txt} ($steps steps)"
 fi
@@ -102,12 +102,12 @@ compare() {  # name image stream [method options...]
   local name="$1" image="$2" input="$3"
   shift 3
   local host_txt="$work/$name.host.txt" target_txt="$work/$name.target.txt"
-  if ! "$host_bin" --no-progress replay "$input" --dump "$host_txt" "$@" >"$work/$name.host.log" 2>&1; then
+  if ! "$host_bin" --no-progress replay "$input" --method paper --dump "$host_txt" "$@" >"$work/$name.host.log" 2>&1; then
     echo "FAIL $name: the host replay failed:"; tail -5 "$work/$name.host.log"
     failures=$((failures + 1)); return
   fi
   if ! tools/arm/qemu-run.sh "$images/$image.elf" --icount --timeout 600 -- \
-      run --stream "$input" --dump "$target_txt" "$@" >"$work/$name.target.log" 2>&1; then
+      run --stream "$input" --method paper --dump "$target_txt" "$@" >"$work/$name.target.log" 2>&1; then
     echo "FAIL $name: the QEMU run failed:"; tail -5 "$work/$name.target.log"
     failures=$((failures + 1)); return
   fi

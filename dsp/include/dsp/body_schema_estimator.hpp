@@ -50,6 +50,9 @@ struct EstimatorCounters {
   std::uint64_t evaluations = 0;      ///< pair evaluations that updated F-hat and R-hat
   std::uint64_t skipped_flat = 0;     ///< pair evaluations skipped for a flat window
   std::uint64_t mds_updates = 0;      ///< MDS + clustering updates
+  /// Rounds whose clustering was kept unchanged because the null threshold reached
+  /// NullSimilarity::kUndecidable (periodic motion: delayed copies correlate too).
+  std::uint64_t clustering_held = 0;
 };
 
 class BodySchemaEstimator {

@@ -48,7 +48,8 @@ struct EstimatorConfig {
   /// host (tests/bench/dsp_bench). Off by default: with it I-a no longer fits 64 KiB,
   /// which the microcontroller build needs.
   bool window_cache = false;
-  Similarity similarity = Similarity::paper_mean;
+  /// The default is ours; the microcontroller images choose paper_mean (RAM).
+  Similarity similarity = Similarity::smoothed_curve;
   /// lambda_s: per-evaluation smoothing rate of the curve for Similarity::smoothed_curve.
   float similarity_rate = 0.003f;
   /// Similarity::smoothed_curve only: derive epsilon from time-shifted null pairs

@@ -39,7 +39,7 @@ enum class MethodVariant : std::uint8_t { robust, paper };
 
 /// The method's parameters (paper Tables 1 and 2), passed through to the estimator.
 struct MethodParameters {
-  MethodVariant variant = MethodVariant::paper;  ///< [method] variant = "robust" | "paper"
+  MethodVariant variant = MethodVariant::robust;  ///< [method] variant = "robust" | "paper"
   double similarity_rate = 0.003;  ///< lambda_s of the smoothed curve (robust only)
   std::uint16_t window = 60;      ///< w, samples per correlation window (eq. 2)
   std::uint16_t max_lag = 90;     ///< T, lags searched in [-T, T] (eq. 3)
