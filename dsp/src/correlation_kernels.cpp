@@ -1,5 +1,8 @@
 #include "correlation_kernels.hpp"
 
+#include <bit>
+#include <climits>
+#include <cstdint>
 #include <type_traits>
 
 #include "exact_float.hpp"
@@ -118,6 +121,227 @@ CurvePeak curve_scalar(const CurveInput& in, float* r) {
 }
 
 namespace {
+
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+// Cortex-M4F: the whole curve in about 12.6 instructions per lag (against about 28 for
+// curve_scalar's int64 and CLZ conversion), same bits.
+//
+// Exact numerator, rounded once, without a 64-bit shift or a CLZ: with W = 256 w and
+// NS = -256 S_i, SMULL + SMLAL give 256 N = W P + NS S_j as (hi, lo). Then
+// hi = floor(N / 2^24) (|hi| < 2^23, an exact float) and lo = 256 (N mod 2^24) (at most
+// 24 significant bits, so lo / 2^32 is an exact float too, one fixed-point VCVT), and
+// hi + lo / 2^32 = N / 2^24 exactly: the one VADD rounds it as float(N) would be
+// rounded, scaled by 2^-24. Multiplying by inv_i 2^24 (exact) instead of inv_i gives the
+// same product as float(N) inv_i, so R is bit for bit curve_scalar's. (|N| < 2^47 and
+// |256 S_i| < 2^28 for every valid configuration; no intermediate is subnormal.)
+//
+// The maximum is found in two steps. The loop keeps the largest top 16 bits of R's bit
+// patterns (SSUB16 + SEL on two lags at once) and lists the blocks of 8 lags that attain
+// it. For R > 0 the bit pattern orders like the value, so the exact maximum is among the
+// lags whose top half is the largest: only the listed blocks are compared exactly
+// afterwards, with the tie rule. If every R is negative (about 2 % of the pairs on the
+// I-a stream), the largest is the smallest pattern as unsigned, one pass over r; if the
+// largest top half is 0 (R = +0 or below 2^-126, not seen), floats decide.
+struct ArmCurveState {
+  float acc[8];
+  std::uint32_t top16;  // the largest top half, in both halves of the word
+};
+
+// Blocks of 8 lags; r0-r12 and lr are the loop's (see the register list below).
+#define BODYSCHEMA_CURVE_LAG(SR, SJ, SACC, P, Q)                  \
+  "smull " P ", r11, r5, " P "\n\t"                              \
+  "smlal " P ", r11, r6, " Q "\n\t"                              \
+  "vmov s26, s27, " P ", r11\n\t"                                \
+  "vcvt.f32.u32 s26, s26, #32\n\t"                               \
+  "vcvt.f32.s32 s27, s27\n\t"                                    \
+  "vadd.f32 " SR ", s27, s26\n\t"                                \
+  "vmul.f32 " SR ", " SR ", s24\n\t"                             \
+  "vmul.f32 " SR ", " SR ", " SJ "\n\t"                          \
+  "vadd.f32 " SACC ", " SACC ", " SR "\n\t"
+#define BODYSCHEMA_CURVE_PAIR(SR0, SR1, SJ0, SJ1, SA0, SA1)       \
+  "ldrd r7, r8, [r0], #8\n\t"                                    \
+  "ldrd r9, r10, [r1], #8\n\t"                                   \
+  BODYSCHEMA_CURVE_LAG(SR0, SJ0, SA0, "r7", "r9")                \
+  BODYSCHEMA_CURVE_LAG(SR1, SJ1, SA1, "r8", "r10")
+
+// r[l], the 8 lanes' sums and the largest top half for l < 8 blocks (blocks > 0); lists
+// the end (in r) of every block that attains it and returns how many.
+// W = 256 w, ns = -256 S_i, inv_i24 = inv_i 2^24; p, sj, inv_j from lag 8 k.
+[[gnu::noinline]] std::size_t curve_blocks_armv7em(const std::int32_t* p_begin,
+                                                   const std::int32_t* sj_begin,
+                                                   const float* inv_j_begin, float* r,
+                                                   std::size_t blocks, std::int32_t w,
+                                                   std::int32_t ns_i, float inv_i24,
+                                                   float** block_end, ArmCurveState& st) {
+  register const std::int32_t* p __asm__("r0") = p_begin;
+  register const std::int32_t* sj __asm__("r1") = sj_begin;
+  register const float* inv_j __asm__("r2") = inv_j_begin;
+  register float* out __asm__("r3") = r;
+  register const std::int32_t* p_end __asm__("r4") = p_begin + 8 * blocks;
+  register std::int32_t w256 __asm__("r5") = w;
+  register std::int32_t ns __asm__("r6") = ns_i;
+  register std::uint32_t top __asm__("r12") = st.top16;
+  register float** tops __asm__("lr") = block_end;
+  register float* acc __asm__("r7") = st.acc;
+  register float inv_i __asm__("s24") = inv_i24;
+  __asm__ volatile(
+      "vmov s28, r7\n\t"  // the lanes' address, for the end
+      "vmov s29, lr\n\t"  // the start of the list
+      "vldm r7, {s16-s23}\n\t"
+      "1:\n\t"
+      "vldmia r2!, {s8-s15}\n\t"
+      BODYSCHEMA_CURVE_PAIR("s0", "s1", "s8", "s9", "s16", "s17")
+      BODYSCHEMA_CURVE_PAIR("s2", "s3", "s10", "s11", "s18", "s19")
+      BODYSCHEMA_CURVE_PAIR("s4", "s5", "s12", "s13", "s20", "s21")
+      BODYSCHEMA_CURVE_PAIR("s6", "s7", "s14", "s15", "s22", "s23")
+      "vstmia r3!, {s0-s7}\n\t"
+      // Top halves of lags 0-3 and 4-7 side by side, then their maximum per half.
+      "vmov r7, r8, s0, s1\n\t"
+      "vmov r9, r10, s2, s3\n\t"
+      "pkhtb r7, r8, r7, asr #16\n\t"
+      "pkhtb r9, r10, r9, asr #16\n\t"
+      "ssub16 r8, r7, r9\n\t"
+      "sel r7, r7, r9\n\t"
+      "vmov r9, r10, s4, s5\n\t"
+      "vmov r8, r11, s6, s7\n\t"
+      "pkhtb r9, r10, r9, asr #16\n\t"
+      "pkhtb r8, r11, r8, asr #16\n\t"
+      "ssub16 r10, r9, r8\n\t"
+      "sel r9, r9, r8\n\t"
+      "ssub16 r10, r7, r9\n\t"
+      "sel r7, r7, r9\n\t"
+      // The block's maximum in both halves (so words compare like their halves); a
+      // block that reaches the maximum so far is listed, one that raises it restarts
+      // the list: at the end the list holds exactly the blocks that attain it.
+      "ror r9, r7, #16\n\t"
+      "ssub16 r10, r7, r9\n\t"
+      "sel r7, r7, r9\n\t"
+      "cmp r7, r12\n\t"
+      "blt 2f\n\t"
+      "itt gt\n\t"
+      "movgt r12, r7\n\t"
+      "vmovgt lr, s29\n\t"
+      "str r3, [lr], #4\n\t"
+      "2:\n\t"
+      "cmp r0, r4\n\t"
+      "bne 1b\n\t"
+      "vmov r7, s28\n\t"
+      "vstm r7, {s16-s23}\n\t"
+      : "+r"(p), "+r"(sj), "+r"(inv_j), "+r"(out), "+r"(top), "+r"(tops), "+r"(acc)
+      : "r"(p_end), "r"(w256), "r"(ns), "t"(inv_i)
+      : "r8", "r9", "r10", "r11", "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9",
+        "s10", "s11", "s12", "s13", "s14", "s15", "s16", "s17", "s18", "s19", "s20", "s21",
+        "s22", "s23", "s26", "s27", "s28", "s29", "cc", "memory");
+  st.top16 = top;
+  return static_cast<std::size_t>(tops - block_end);
+}
+#undef BODYSCHEMA_CURVE_PAIR
+#undef BODYSCHEMA_CURVE_LAG
+
+// Top 16 bits of R's bit pattern.
+inline std::int32_t top16(float v) {
+  return static_cast<std::int16_t>(std::bit_cast<std::uint32_t>(v) >> 16U);
+}
+
+constexpr std::size_t kArmChunkBlocks = 32;  // block maxima kept on the stack at a time
+
+CurvePeak curve_armv7em(const CurveInput& in, float* r) {
+  const std::size_t lags = in.lags;
+  const std::size_t centre = (lags - 1) / 2;
+  const std::int32_t w256 = in.window * 256;
+  const std::int32_t ns = in.reference_sum * -256;
+  const float inv_i24 = in.reference_inv * 0x1p24f;
+  ArmCurveState st{{0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f}, 0U};
+  float* block_end[kArmChunkBlocks];
+  // The exact maximum so far among lags whose top half is `run16`, the largest so far;
+  // ties to the lag nearest the centre, the lower one first (lags come in order).
+  std::int32_t run16 = INT16_MIN;
+  std::int32_t best_key = INT32_MIN;
+  std::size_t best_l = centre;
+  const auto distance = [centre](std::size_t l) { return l > centre ? l - centre : centre - l; };
+  const auto consider = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t l = begin; l < end; ++l) {
+      const auto key = std::bit_cast<std::int32_t>(r[l]);
+      if (key > best_key || (key == best_key && distance(l) < distance(best_l))) {
+        best_key = key;
+        best_l = l;
+      }
+    }
+  };
+  const auto enter = [&](std::int32_t top) {  // true when lags with this top half count
+    if (top < run16) {
+      return false;
+    }
+    if (top > run16) {
+      run16 = top;
+      best_key = INT32_MIN;
+    }
+    return true;
+  };
+  const std::size_t blocks = lags / 8;
+  for (std::size_t b0 = 0; b0 < blocks; b0 += kArmChunkBlocks) {
+    const std::size_t nb = blocks - b0 < kArmChunkBlocks ? blocks - b0 : kArmChunkBlocks;
+    const std::size_t l0 = 8 * b0;
+    st.top16 = 0x80008000U;
+    const std::size_t listed =
+        curve_blocks_armv7em(in.sums + l0, in.partner_sums + l0, in.partner_inv + l0, r + l0,
+                             nb, w256, ns, inv_i24, block_end, st);
+    if (enter(static_cast<std::int16_t>(st.top16 & 0xFFFFU))) {
+      for (std::size_t k = 0; k < listed; ++k) {
+        const auto begin = static_cast<std::size_t>(block_end[k] - r) - 8;
+        consider(begin, begin + 8);
+      }
+    }
+  }
+  std::int32_t tail16 = INT16_MIN;
+  for (std::size_t l = 8 * blocks; l < lags; ++l) {
+    // The block loop's arithmetic, one lag at a time.
+    const std::int64_t n256 =
+        std::int64_t{w256} * in.sums[l] + std::int64_t{ns} * in.partner_sums[l];
+    const auto hi = static_cast<std::int32_t>(n256 >> 32U);
+    const auto lo = static_cast<std::uint32_t>(static_cast<std::uint64_t>(n256) & 0xFFFFFFFFU);
+    const float f = static_cast<float>(hi) + static_cast<float>(lo) * 0x1p-32f;
+    const float v = (f * inv_i24) * in.partner_inv[l];
+    r[l] = v;
+    st.acc[l % 8] += v;
+    tail16 = top16(v) > tail16 ? top16(v) : tail16;
+  }
+  if (8 * blocks < lags && enter(tail16)) {
+    consider(8 * blocks, lags);
+  }
+  if (run16 < 0) {
+    // Every R is negative (or -0): the largest is the smallest magnitude, i.e. the
+    // smallest bit pattern as unsigned, and equal values have equal patterns.
+    std::uint32_t least = ~0U;
+    for (std::size_t l = 0; l < lags; ++l) {
+      const auto bits = std::bit_cast<std::uint32_t>(r[l]);
+      if (bits < least || (bits == least && distance(l) < distance(best_l))) {
+        least = bits;
+        best_l = l;
+      }
+    }
+  } else if (run16 == 0) {
+    // The largest R is +0 or below 2^-126 (not seen in practice): compare as floats.
+    float best = r[0];
+    for (std::size_t l = 1; l < lags; ++l) {
+      best = r[l] > best ? r[l] : best;
+    }
+    best_l = centre;
+    for (std::size_t delta = 0; delta <= centre; ++delta) {
+      if (r[centre - delta] == best) {
+        best_l = centre - delta;
+        break;
+      }
+      if (r[centre + delta] == best) {
+        best_l = centre + delta;
+        break;
+      }
+    }
+  }
+  return {r[best_l], best_l, combine_lanes(st.acc, lags)};
+}
+
+#endif
 
 #if defined(__x86_64__)
 static_assert(std::is_same_v<ExactSum, double>, "the x86 kernels take the exact sums in double");
@@ -324,9 +548,12 @@ __attribute__((target(BODYSCHEMA_AVX512))) CurvePeak curve_avx512_any(const Curv
 CurveKernel curve_kernel_for(Isa isa) {
   switch (isa) {
     case Isa::scalar:
-    case Isa::armv7em:
     case Isa::sse2:
       return curve_scalar;
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+    case Isa::armv7em:
+      return curve_armv7em;
+#endif
 #if defined(__x86_64__)
     case Isa::avx2:
       return detected_isa() >= Isa::avx2 ? curve_avx2_any : nullptr;
@@ -342,6 +569,8 @@ CurveKernel curve_kernel() {
 #if defined(__x86_64__)
   static const CurveKernel kernel = curve_kernel_for(detected_isa());
   return kernel;
+#elif defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+  return curve_armv7em;
 #else
   return curve_scalar;
 #endif

@@ -9,7 +9,10 @@
 //            accumulated for increasing l
 //
 // Every variant returns bit-identical R, lag and mean (the peak compares equal; its
-// sign when it is zero may differ). Chosen once at run time on x86-64.
+// sign when it is zero may differ). Chosen once at run time on x86-64; the Cortex-M4F
+// variant (curve_armv7em, inline assembly, about 14 instructions per lag) is the only
+// one on that target and is tested against curve_scalar on the board
+// (tests/target/dsp_kernels_image.cpp).
 //
 // Cost: O(2T+1) per pair (AVX-512: 8 lags per double step). Memory: none; r must hold
 // `lags` floats.

@@ -53,14 +53,20 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   reference_sq_sum_ = arena.take<std::int32_t>(config.sensors);
   partner_raw_ = arena.take<std::int16_t>(depth);
   // 64-byte aligned (the arena gives 32): the AVX-512 kernel loads whole cache lines.
-  const std::span<std::uint32_t> packed = arena.take<std::uint32_t>(packed_words(config) + 8);
+  const std::span<std::uint32_t> packed =
+      arena.take<std::uint32_t>(packed_words(config) + 8 + packed_slack_words());
+  packed_length_ = packed_length(config);
   if (!packed.empty()) {
     const std::size_t skip = reinterpret_cast<std::uintptr_t>(packed.data()) % 64 == 0 ? 0 : 8;
-    partner_packed_ = packed.subspan(skip, packed_length(config));
+    partner_packed_ = packed.subspan(skip, packed_length_ + packed_slack_words());
   }
-  partner_sums_ = arena.take<std::int32_t>(stride_);
-  partner_exact_sums_ = arena.take<ExactSum>(kExactSums ? stride_ : 0);
-  partner_inv_sd_ = arena.take<float>(stride_);
+  partner_sums_ = arena.take<std::int32_t>(stride_ + kPartnerSlack);
+  partner_exact_sums_ = arena.take<ExactSum>(kExactSums ? stride_ + kPartnerSlack : 0);
+  partner_inv_sd_ = arena.take<float>(stride_ + kPartnerSlack);
+  partner_offset_ = kPartnerSlack;
+  partner_flat_ = 0;
+  partner_sq_sum0_ = 0;
+  partner_ready_ = false;
   reference_packed_ = arena.take<std::uint32_t>(kCatchUpGroup * config.every);
   ring_sums_ = {};
   ring_inv_sd_ = {};
@@ -106,6 +112,7 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   shift_builder_ = config.window_cache ? shifted_kernels.build : nullptr;
   const detail::WindowKernels window_kernels = detail::window_kernels_for(detail::detected_isa());
   pack_ = window_kernels.pack;
+  pack_reference_ = window_kernels.pack_reference;
   stats_ = window_kernels.stats;
   copy_ = window_kernels.copy;
   partner_ = PartnerWindow{};
@@ -155,16 +162,33 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
 
 const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_statistics) {
   const std::size_t lags = lag_count(max_lag_);
-  const std::size_t packed_len = partner_packed_.size();
-  if (ring_sums_.empty() || !with_statistics) {
+  const std::size_t packed_len = packed_length_;
+  const std::int64_t t = reference_time();
+  if (partner_ready_ && partner_.sensor == j && partner_.reference == t &&
+      (partner_.has_statistics || !with_statistics)) {
+    return partner_;  // built already, and nothing it depends on has changed
+  }
+  // One sample on, window l + 1 is the old window l: move the start back by one slot and
+  // add the newest window, while the slack lasts (the exact integers are the same as a
+  // rebuild's, so nothing depends on which way they were made).
+  const bool slide = partner_ready_ && ring_sums_.empty() && with_statistics &&
+                     partner_.has_statistics && partner_.sensor == j &&
+                     partner_.reference + 1 == t && partner_offset_ > 0;
+  const std::size_t o = slide ? partner_offset_ - 1 : kPartnerSlack;
+  std::uint32_t* packed = partner_packed_.data() + (kSlidePackedPartner ? o : 0);
+  const std::int64_t u = history_.newest();
+  const auto w = static_cast<std::int64_t>(window_);
+  if (slide && kSlidePackedPartner) {
+    // packed[m] = (x_j(u - m), x_j(u - m - w)): one new word in front.
+    packed[0] = detail::pack16(history_.at(j, u), history_.at(j, u - w));
+  } else if (ring_sums_.empty() || !with_statistics) {
     // raw[m] = x_j(u - m) for the whole ring, m < w + 2T + K, for the window statistics.
     history_.copy_newest_first(j, partner_raw_);
-    pack_(partner_packed_.data(), partner_raw_.data(), partner_raw_.data() + window_,
-          packed_len);
+    pack_(packed, partner_raw_.data(), partner_raw_.data() + window_, packed_len);
   } else {
     // The cache has the statistics: pack straight from the ring's two newest-first runs,
     // in pieces where both x(u - m) and x(u - m - w) are contiguous.
-    const std::span<const std::int16_t> run = history_.run_back_from(j, history_.newest());
+    const std::span<const std::int16_t> run = history_.run_back_from(j, u);
     const std::int16_t* ring = run.data() + run.size() - history_.depth();  // slot 0
     const auto at = [&](std::size_t m) {
       return m < run.size() ? run.data() + m : ring + (m - run.size());
@@ -175,37 +199,54 @@ const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_sta
       const std::size_t begin = cuts[c] < packed_len ? cuts[c] : packed_len;
       const std::size_t end = cuts[c + 1] < packed_len ? cuts[c + 1] : packed_len;
       if (begin < end) {
-        pack_(partner_packed_.data() + begin, at(begin), at(begin + window_), end - begin);
+        pack_(packed + begin, at(begin), at(begin + window_), end - begin);
       }
     }
   }
   shifted_ready_ = false;
   std::size_t flat = 0;
-  ExactSum* exact = kExactSums ? partner_exact_sums_.data() : nullptr;
-  if (with_statistics && !ring_sums_.empty()) {
+  ExactSum* exact = kExactSums ? partner_exact_sums_.data() + o : nullptr;
+  if (slide) {
+    // The window ending at u enters (from the one ending at u - 1); the one ending at
+    // u - 2T - 1 leaves.
+    const std::int32_t in = history_.at(j, u);
+    const std::int32_t out = history_.at(j, u - w);
+    const std::int32_t s = partner_sums_[o + 1] + in - out;
+    partner_sq_sum0_ += in * in - out * out;
+    const float inv = inverse_spread(w * partner_sq_sum0_ - std::int64_t{s} * s);
+    flat = partner_flat_ + (inv == 0.0f ? 1U : 0U) - (partner_inv_sd_[o + lags] == 0.0f ? 1U : 0U);
+    partner_sums_[o] = s;
+    partner_inv_sd_[o] = inv;
+    if (exact != nullptr) {
+      exact[0] = static_cast<ExactSum>(s);
+    }
+  } else if (with_statistics && !ring_sums_.empty()) {
     // Ring slot (head + l) mod (2T + 1) holds the window ending at u - l.
     const std::int32_t* sums = ring_sums_.data() + j * lags;
     const float* inv = ring_inv_sd_.data() + j * lags;
     const std::size_t first = lags - ring_head_;
-    copy_(partner_sums_.data(), exact, partner_inv_sd_.data(), sums + ring_head_,
+    copy_(partner_sums_.data() + o, exact, partner_inv_sd_.data() + o, sums + ring_head_,
           inv + ring_head_, first);
-    copy_(partner_sums_.data() + first, exact == nullptr ? nullptr : exact + first,
-          partner_inv_sd_.data() + first, sums, inv, ring_head_);
+    copy_(partner_sums_.data() + o + first, exact == nullptr ? nullptr : exact + first,
+          partner_inv_sd_.data() + o + first, sums, inv, ring_head_);
     flat = ring_flat_[j];
   } else if (with_statistics) {
     // The window ending at u - l covers raw[l .. l + w - 1].
-    flat = stats_(partner_sums_.data(), exact, partner_inv_sd_.data(), partner_raw_.data(),
-                  lags, window_);
+    flat = stats_(partner_sums_.data() + o, exact, partner_inv_sd_.data() + o,
+                  &partner_sq_sum0_, partner_raw_.data(), packed, lags, window_);
   }
 
+  partner_offset_ = o;
+  partner_flat_ = flat;
+  partner_ready_ = true;
   partner_.sensor = j;
-  partner_.reference = reference_time();
+  partner_.reference = t;
   partner_.has_statistics = with_statistics;
   partner_.flat = flat != 0;
-  partner_.packed = partner_packed_;
-  partner_.sums = partner_sums_.first(lags);
-  partner_.exact_sums = partner_exact_sums_.first(kExactSums ? lags : 0);
-  partner_.inv_sd = partner_inv_sd_.first(lags);
+  partner_.packed = {packed, packed_len};
+  partner_.sums = partner_sums_.subspan(o, lags);
+  partner_.exact_sums = partner_exact_sums_.subspan(kExactSums ? o : 0, kExactSums ? lags : 0);
+  partner_.inv_sd = partner_inv_sd_.subspan(o, lags);
   return partner_;
 }
 
@@ -243,9 +284,7 @@ void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_
         const std::span<const std::int16_t> entering = history_.run_back_from(i + g, t);
         const std::span<const std::int16_t> leaving = history_.run_back_from(i + g, t - w);
         if (entering.size() >= pending && leaving.size() >= pending) {
-          for (std::size_t r = 0; r < pending; ++r) {
-            a[r] = detail::pack16(entering[r], -leaving[r]);
-          }
+          pack_reference_(a, entering.data(), leaving.data(), pending);
         } else {
           for (std::size_t r = 0; r < pending; ++r) {
             const auto back = static_cast<std::int64_t>(r);
@@ -258,14 +297,14 @@ void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_
       // Aligned shifted rows cost about as much to build as they save on three pairs.
       if (shifted_kernel_ != nullptr && !shifted_ready_ && last - first >= 4) {
         shift_builder_(shifted_.data(), every_, shifted_stride(max_lag_),
-                       partner_packed_.data());
+                       partner_.packed.data());
         shifted_ready_ = true;
       }
       if (shifted_ready_) {
         shifted_kernel_(sums, packed, group, lag_count(max_lag_), pending, shifted_.data(),
                         shifted_stride(max_lag_));
       } else {
-        kernel_(sums, packed, group, lag_count(max_lag_), pending, partner_packed_.data());
+        kernel_(sums, packed, group, lag_count(max_lag_), pending, partner_.packed.data());
       }
     }
     i += group;

@@ -593,49 +593,134 @@ __attribute__((target(BODYSCHEMA_AVX512))) void build_shifted_avx512(std::uint32
 #if defined(__ARM_FEATURE_DSP)
 // Cortex-M4/M7: one SMLAD per lag and sample does both halves of the update (it wraps
 // like the scalar kernel; only the sticky Q flag notes an intermediate overflow).
-// Blocks of 4 lags x 4 samples keep 4 sums in registers and load each word of a and b
-// once per block instead of once per multiply-add.
+//
+// The pass below keeps 4 lags' sums in r3-r6 and a window of 5 partner words in r7-r11
+// while it runs through up to 10 samples: each pair of samples needs one LDRD of new
+// partner words and the two reference words (held in s0-s9, one VMOV for both), then 8
+// SMLADs. The window is never moved: each sample pair names the registers rotated, so
+// the code is written out for every pair (BODYSCHEMA_PAIRn). Per block of 4 lags x 10
+// samples: 40 SMLAD and 15 other instructions (1.375 per multiply-add, against about 3
+// for the compiler's best schedule of the same C++, which spills).
 [[gnu::always_inline]] inline std::int32_t smlad(std::uint32_t p, std::uint32_t q,
                                                  std::int32_t acc) {
   return __smlad(static_cast<std::int32_t>(p), static_cast<std::int32_t>(q), acc);
 }
 
+#define BODYSCHEMA_SMLAD4(A, X0, X1, X2, X3)  \
+  "smlad r3, " A ", " X0 ", r3\n\t"           \
+  "smlad r4, " A ", " X1 ", r4\n\t"           \
+  "smlad r5, " A ", " X2 ", r5\n\t"           \
+  "smlad r6, " A ", " X3 ", r6\n\t"
+// Samples 2k and 2k + 1 of a block: reference words s(2k), s(2k+1); partner window
+// b[l + 2k .. l + 2k + 4] in X0 .. X4.
+#define BODYSCHEMA_PAIR(SA, X0, X1, X2, X3, X4) \
+  "vmov r12, lr, " SA "\n\t"                    \
+  BODYSCHEMA_SMLAD4("r12", X0, X1, X2, X3) BODYSCHEMA_SMLAD4("lr", X1, X2, X3, X4)
+// After pair k the two oldest window words are free and take b[l + 2k + 5 ..] (r1 points
+// at b[l + 4] once the block's LDM has written back).
+#define BODYSCHEMA_PAIR0 BODYSCHEMA_PAIR("s0, s1", "r7", "r8", "r9", "r10", "r11")
+#define BODYSCHEMA_NEXT0 "ldrd r7, r8, [r1, #4]\n\t"
+#define BODYSCHEMA_PAIR1 BODYSCHEMA_PAIR("s2, s3", "r9", "r10", "r11", "r7", "r8")
+#define BODYSCHEMA_NEXT1 "ldrd r9, r10, [r1, #12]\n\t"
+#define BODYSCHEMA_PAIR2 BODYSCHEMA_PAIR("s4, s5", "r11", "r7", "r8", "r9", "r10")
+#define BODYSCHEMA_NEXT2 "ldrd r11, r7, [r1, #20]\n\t"
+#define BODYSCHEMA_PAIR3 BODYSCHEMA_PAIR("s6, s7", "r8", "r9", "r10", "r11", "r7")
+#define BODYSCHEMA_NEXT3 "ldrd r8, r9, [r1, #28]\n\t"
+#define BODYSCHEMA_PAIR4 BODYSCHEMA_PAIR("s8, s9", "r10", "r11", "r7", "r8", "r9")
+
+// One block loop: r0 sums (4 per block), r1 b, r2 end of the sums, r3 a on entry.
+#define BODYSCHEMA_LAG_PASS(LOAD_A, PAIRS)                        \
+  __asm__ volatile(LOAD_A                                         \
+                   "1:\n\t"                                       \
+                   "ldm r0, {r3-r6}\n\t"                          \
+                   "ldm r1!, {r7-r10}\n\t"                        \
+                   "ldr r11, [r1]\n\t" PAIRS                      \
+                   "stm r0!, {r3-r6}\n\t"                         \
+                   "cmp r0, r2\n\t"                               \
+                   "bne 1b\n\t"                                   \
+                   : "+r"(s), "+r"(bp), "+r"(ap)                  \
+                   : "r"(end)                                     \
+                   : "r4", "r5", "r6", "r7", "r8", "r9", "r10", "r11", "r12", "lr", "s0", \
+                     "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "cc", "memory")
+
+// sums[l] += sum_{r < 2 kPairs} dot2(a[r], b[l + r]) for l < 4 blocks; blocks > 0.
+template <int kPairs>
+void lag_pass_armv7em(std::int32_t* sums, std::size_t blocks, const std::uint32_t* a,
+                      const std::uint32_t* b) {
+  register std::int32_t* s __asm__("r0") = sums;
+  register const std::uint32_t* bp __asm__("r1") = b;
+  register std::int32_t* end __asm__("r2") = sums + 4 * blocks;
+  register const std::uint32_t* ap __asm__("r3") = a;
+  if constexpr (kPairs == 1) {
+    BODYSCHEMA_LAG_PASS("vldm r3, {s0-s1}\n\t", BODYSCHEMA_PAIR0);
+  } else if constexpr (kPairs == 2) {
+    BODYSCHEMA_LAG_PASS("vldm r3, {s0-s3}\n\t", BODYSCHEMA_PAIR0 BODYSCHEMA_NEXT0 BODYSCHEMA_PAIR1);
+  } else if constexpr (kPairs == 3) {
+    BODYSCHEMA_LAG_PASS("vldm r3, {s0-s5}\n\t", BODYSCHEMA_PAIR0 BODYSCHEMA_NEXT0 BODYSCHEMA_PAIR1
+                                                    BODYSCHEMA_NEXT1 BODYSCHEMA_PAIR2);
+  } else if constexpr (kPairs == 4) {
+    BODYSCHEMA_LAG_PASS("vldm r3, {s0-s7}\n\t",
+                        BODYSCHEMA_PAIR0 BODYSCHEMA_NEXT0 BODYSCHEMA_PAIR1 BODYSCHEMA_NEXT1
+                            BODYSCHEMA_PAIR2 BODYSCHEMA_NEXT2 BODYSCHEMA_PAIR3);
+  } else {
+    static_assert(kPairs == 5);
+    BODYSCHEMA_LAG_PASS("vldm r3, {s0-s9}\n\t",
+                        BODYSCHEMA_PAIR0 BODYSCHEMA_NEXT0 BODYSCHEMA_PAIR1 BODYSCHEMA_NEXT1
+                            BODYSCHEMA_PAIR2 BODYSCHEMA_NEXT2 BODYSCHEMA_PAIR3 BODYSCHEMA_NEXT3
+                                BODYSCHEMA_PAIR4);
+  }
+}
+#undef BODYSCHEMA_LAG_PASS
+#undef BODYSCHEMA_PAIR0
+#undef BODYSCHEMA_PAIR1
+#undef BODYSCHEMA_PAIR2
+#undef BODYSCHEMA_PAIR3
+#undef BODYSCHEMA_PAIR4
+#undef BODYSCHEMA_NEXT0
+#undef BODYSCHEMA_NEXT1
+#undef BODYSCHEMA_NEXT2
+#undef BODYSCHEMA_NEXT3
+#undef BODYSCHEMA_PAIR
+#undef BODYSCHEMA_SMLAD4
+
 void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_t* a,
                         std::size_t count, const std::uint32_t* b) {
-  std::size_t l = 0;
-  for (; l + 4 <= lags; l += 4) {
-    std::int32_t s0 = sums[l];
-    std::int32_t s1 = sums[l + 1];
-    std::int32_t s2 = sums[l + 2];
-    std::int32_t s3 = sums[l + 3];
-    const std::uint32_t* bl = b + l;
-    std::size_t r = 0;
-    for (; r + 4 <= count; r += 4) {
-      const std::uint32_t* br = bl + r;  // b[l + r .. l + r + 6]
-      const std::uint32_t b0 = br[0], b1 = br[1], b2 = br[2], b3 = br[3];
-      const std::uint32_t b4 = br[4], b5 = br[5], b6 = br[6];
-      const std::uint32_t a0 = a[r], a1 = a[r + 1], a2 = a[r + 2], a3 = a[r + 3];
-      s0 = smlad(a0, b0, smlad(a1, b1, smlad(a2, b2, smlad(a3, b3, s0))));
-      s1 = smlad(a0, b1, smlad(a1, b2, smlad(a2, b3, smlad(a3, b4, s1))));
-      s2 = smlad(a0, b2, smlad(a1, b3, smlad(a2, b4, smlad(a3, b5, s2))));
-      s3 = smlad(a0, b3, smlad(a1, b4, smlad(a2, b5, smlad(a3, b6, s3))));
+  // The sum over samples splits into passes of at most 10 (the r-range of a pass is
+  // independent of the others), then one odd sample and the lags past the last block.
+  const std::size_t blocks = lags / 4;
+  std::size_t r = 0;
+  if (blocks > 0) {
+    for (; count - r >= 10; r += 10) {
+      lag_pass_armv7em<5>(sums, blocks, a + r, b + r);
     }
+    switch ((count - r) / 2) {
+      case 4:
+        lag_pass_armv7em<4>(sums, blocks, a + r, b + r);
+        break;
+      case 3:
+        lag_pass_armv7em<3>(sums, blocks, a + r, b + r);
+        break;
+      case 2:
+        lag_pass_armv7em<2>(sums, blocks, a + r, b + r);
+        break;
+      case 1:
+        lag_pass_armv7em<1>(sums, blocks, a + r, b + r);
+        break;
+      default:
+        break;
+    }
+    r += (count - r) / 2 * 2;
     for (; r < count; ++r) {
       const std::uint32_t ar = a[r];
-      s0 = smlad(ar, bl[r], s0);
-      s1 = smlad(ar, bl[r + 1], s1);
-      s2 = smlad(ar, bl[r + 2], s2);
-      s3 = smlad(ar, bl[r + 3], s3);
+      for (std::size_t l = 0; l < 4 * blocks; ++l) {
+        sums[l] = smlad(ar, b[l + r], sums[l]);
+      }
     }
-    sums[l] = s0;
-    sums[l + 1] = s1;
-    sums[l + 2] = s2;
-    sums[l + 3] = s3;
   }
-  for (; l < lags; ++l) {
+  for (std::size_t l = 4 * blocks; l < lags; ++l) {
     std::int32_t acc = sums[l];
-    for (std::size_t r = 0; r < count; ++r) {
-      acc = smlad(a[r], b[l + r], acc);
+    for (std::size_t k = 0; k < count; ++k) {
+      acc = smlad(a[k], b[l + k], acc);
     }
     sums[l] = acc;
   }

@@ -1,12 +1,16 @@
 #include "window_kernels.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <type_traits>
 
 #include "dsp/lag_covariance.hpp"
 
 #if defined(__x86_64__)
 #include <immintrin.h>
+#endif
+#if defined(__ARM_FEATURE_DSP)
+#include <arm_acle.h>
 #endif
 
 namespace bodyschema::dsp::detail {
@@ -20,16 +24,26 @@ void pack_scalar(std::uint32_t* packed, const std::int16_t* lo, const std::int16
   }
 }
 
+void pack_reference_scalar(std::uint32_t* packed, const std::int16_t* lo,
+                           const std::int16_t* hi, std::size_t count) {
+  for (std::size_t m = 0; m < count; ++m) {
+    packed[m] = pack16(lo[m], -hi[m]);
+  }
+}
+
 // One window at a time; the portable path (and the only one on a microcontroller,
 // where there is nothing to vectorise).
 std::size_t stats_scalar(std::int32_t* sums, ExactSum* exact, float* inv,
-                         const std::int16_t* x, std::size_t lags, std::size_t window) {
+                         std::int32_t* sq_sum0, const std::int16_t* x,
+                         const std::uint32_t* /*packed*/, std::size_t lags,
+                         std::size_t window) {
   std::int32_t s = 0;
   std::int32_t q = 0;
   for (std::size_t m = 0; m < window; ++m) {
     s += x[m];
     q += x[m] * x[m];
   }
+  *sq_sum0 = q;
   const auto w = static_cast<std::int64_t>(window);
   std::size_t flat = 0;
   for (std::size_t l = 0;; ++l) {
@@ -62,6 +76,165 @@ void copy_scalar(std::int32_t* sums, ExactSum* exact, float* inv, const std::int
     }
   }
 }
+
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+// Cortex-M4F.
+//
+// pack: two samples per (possibly unaligned) word load, two words per PKHBT + PKHTB.
+inline std::uint32_t load_pair(const std::int16_t* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// (The compiler writes these as UXTH/AND + ORR: two instructions each.)
+[[gnu::always_inline]] inline std::uint32_t low_halves(std::uint32_t lo2, std::uint32_t hi2) {
+  std::uint32_t v;
+  __asm__("pkhbt %0, %1, %2, lsl #16" : "=r"(v) : "r"(lo2), "r"(hi2));
+  return v;
+}
+[[gnu::always_inline]] inline std::uint32_t high_halves(std::uint32_t lo2, std::uint32_t hi2) {
+  std::uint32_t v;
+  __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(v) : "r"(hi2), "r"(lo2));
+  return v;
+}
+
+void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int16_t* hi,
+                  std::size_t count) {
+  std::size_t m = 0;
+  for (; m + 4 <= count; m += 4) {
+    const std::uint32_t l0 = load_pair(lo + m);  // x[m] | x[m + 1] << 16
+    const std::uint32_t h0 = load_pair(hi + m);
+    const std::uint32_t l1 = load_pair(lo + m + 2);
+    const std::uint32_t h1 = load_pair(hi + m + 2);
+    packed[m] = low_halves(l0, h0);
+    packed[m + 1] = high_halves(l0, h0);
+    packed[m + 2] = low_halves(l1, h1);
+    packed[m + 3] = high_halves(l1, h1);
+  }
+  pack_scalar(packed + m, lo + m, hi + m, count - m);
+}
+
+// The same with the high halves negated (SSUB16 from 0: modulo 2^16 like pack16).
+void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
+                            const std::int16_t* hi, std::size_t count) {
+  std::size_t m = 0;
+  for (; m + 2 <= count; m += 2) {
+    const std::uint32_t l2 = load_pair(lo + m);
+    const auto h2 = static_cast<std::uint32_t>(
+        __ssub16(0, static_cast<std::int32_t>(load_pair(hi + m))));
+    packed[m] = low_halves(l2, h2);
+    packed[m + 1] = high_halves(l2, h2);
+  }
+  pack_reference_scalar(packed + m, lo + m, hi + m, count - m);
+}
+
+// stats: 12 instructions per lag, from the packed words p[l] = (x[l], x[l + w]) =
+// (leaving, entering): S += in - out is one SMLAD with (-1, 1), -Q += out^2 - in^2 one
+// SMLSD, and -256 S one more SMLAD with (256, -256). Then 256 spread = (-256 w)(-Q) +
+// S (-256 S) in SMULL + SMLAL, and spread / 2^24 is formed exactly and rounded once as in
+// curve_armv7em (dsp/src/correlation_kernels.cpp). 1 / sqrt(spread) =
+// 2^-12 / sqrt(spread / 2^24): the square root and the quotient are the correctly rounded
+// ones of the unscaled values scaled by powers of two, so the result is bit for bit
+// inverse_spread(spread). A flat window (spread 0) divides by zero: the sticky DZC flag
+// says so and a fix-up pass writes its 0 (rare: a dead or saturated sensor).
+// Blocks of 8 lags; returns FPSCR after the loop.
+[[gnu::noinline]] std::uint32_t stats_blocks_armv7em(const std::uint32_t* packed_begin,
+                                                     std::int32_t* sums_out, float* inv_out,
+                                                     std::size_t blocks, std::int32_t& s_io,
+                                                     std::int32_t& neg_q_io,
+                                                     std::int32_t window) {
+  register const std::uint32_t* p __asm__("r0") = packed_begin;
+  register std::int32_t* sums __asm__("r1") = sums_out;
+  register float* inv __asm__("r2") = inv_out;
+  register const std::uint32_t* p_end __asm__("r3") = packed_begin + 8 * blocks;
+  register std::int32_t s __asm__("r4") = s_io;
+  register std::int32_t neg_q __asm__("r5") = neg_q_io;
+  register std::int32_t neg_s256 __asm__("r6") = s_io * -256;
+  register std::int32_t neg_w256 __asm__("r7") = window * -256;
+  register std::uint32_t step_s __asm__("r8") = 0x0001FFFFU;     // (-1, 1)
+  register std::uint32_t step_s256 __asm__("r9") = 0xFF000100U;  // (256, -256)
+  register std::uint32_t fpscr __asm__("r12");
+  register float scale __asm__("s12") = 0x1p-12f;
+#define BODYSCHEMA_STATS_LAG(P, SINV)                             \
+  "str r4, [r1], #4\n\t"                                         \
+  "smull r12, lr, r7, r5\n\t"                                    \
+  "smlal r12, lr, r4, r6\n\t"                                    \
+  "vmov s8, s9, r12, lr\n\t"                                     \
+  "vcvt.f32.u32 s8, s8, #32\n\t"                                 \
+  "vcvt.f32.s32 s9, s9\n\t"                                      \
+  "vadd.f32 s10, s9, s8\n\t"                                     \
+  "vsqrt.f32 s11, s10\n\t"                                       \
+  "vdiv.f32 " SINV ", s12, s11\n\t"                              \
+  "smlad r4, " P ", r8, r4\n\t"                                  \
+  "smlsd r5, " P ", " P ", r5\n\t"                               \
+  "smlad r6, " P ", r9, r6\n\t"
+#define BODYSCHEMA_STATS_PAIR(SINV0, SINV1)                       \
+  "ldrd r10, r11, [r0], #8\n\t"                                  \
+  BODYSCHEMA_STATS_LAG("r10", SINV0) BODYSCHEMA_STATS_LAG("r11", SINV1)
+  __asm__ volatile(
+      "vmrs r12, fpscr\n\t"
+      "bic r12, r12, #2\n\t"  // DZC
+      "vmsr fpscr, r12\n\t"
+      "1:\n\t"
+      BODYSCHEMA_STATS_PAIR("s0", "s1")
+      BODYSCHEMA_STATS_PAIR("s2", "s3")
+      BODYSCHEMA_STATS_PAIR("s4", "s5")
+      BODYSCHEMA_STATS_PAIR("s6", "s7")
+      "vstmia r2!, {s0-s7}\n\t"
+      "cmp r0, r3\n\t"
+      "bne 1b\n\t"
+      "vmrs r12, fpscr\n\t"
+      : "+r"(p), "+r"(sums), "+r"(inv), "+r"(s), "+r"(neg_q), "+r"(neg_s256), "=r"(fpscr)
+      : "r"(p_end), "r"(neg_w256), "r"(step_s), "r"(step_s256), "t"(scale)
+      : "r10", "r11", "lr", "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10",
+        "s11", "cc", "memory");
+#undef BODYSCHEMA_STATS_PAIR
+#undef BODYSCHEMA_STATS_LAG
+  s_io = s;
+  neg_q_io = neg_q;
+  return fpscr;
+}
+
+std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
+                          std::int32_t* sq_sum0, const std::int16_t* x,
+                          const std::uint32_t* packed, std::size_t lags, std::size_t window) {
+  std::int32_t s = 0;
+  std::int32_t q = 0;
+  for (std::size_t m = 0; m < window; ++m) {
+    s += x[m];
+    q += x[m] * x[m];
+  }
+  *sq_sum0 = q;
+  const std::size_t blocks = lags / 8;
+  std::size_t flat = 0;
+  if (blocks > 0) {
+    std::int32_t neg_q = -q;
+    const std::uint32_t fpscr = stats_blocks_armv7em(packed, sums, inv, blocks, s, neg_q,
+                                                     static_cast<std::int32_t>(window));
+    q = -neg_q;
+    if ((fpscr & 2U) != 0) {
+      for (std::size_t l = 0; l < 8 * blocks; ++l) {
+        if (inv[l] > 1.0f) {  // +inf: the division by a zero spread
+          inv[l] = 0.0f;
+          ++flat;
+        }
+      }
+    }
+  }
+  const auto w = static_cast<std::int64_t>(window);
+  for (std::size_t l = 8 * blocks; l < lags; ++l) {
+    sums[l] = s;
+    inv[l] = inverse_spread(w * q - std::int64_t{s} * s);
+    flat += inv[l] == 0.0f ? 1U : 0U;
+    const std::int32_t in = x[l + window];
+    const std::int32_t out = x[l];
+    s += in - out;
+    q += in * in - out * out;
+  }
+  return flat;
+}
+#endif
 
 #if defined(__x86_64__)
 static_assert(std::is_same_v<ExactSum, double>, "the x86 kernels take the exact sums in double");
@@ -124,7 +297,9 @@ __attribute__((target("avx2"), always_inline)) inline __m256 spread8_avx2(__m256
 // previous block's last sum plus a prefix sum of those differences; likewise Q with
 // x[l + w]^2 - x[l]^2 = (x[l + w] + x[l]) (x[l + w] - x[l]).
 __attribute__((target("avx2"))) std::size_t stats_avx2(std::int32_t* sums, ExactSum* exact,
-                                                       float* inv, const std::int16_t* x,
+                                                       float* inv, std::int32_t* sq_sum0,
+                                                       const std::int16_t* x,
+                                                       const std::uint32_t* /*packed*/,
                                                        std::size_t lags, std::size_t window) {
   std::int32_t s0 = 0;
   std::int32_t q0 = 0;
@@ -132,6 +307,7 @@ __attribute__((target("avx2"))) std::size_t stats_avx2(std::int32_t* sums, Exact
     s0 += x[m];
     q0 += x[m] * x[m];
   }
+  *sq_sum0 = q0;
   const __m256d w = _mm256_set1_pd(static_cast<double>(window));
   const __m256 one = _mm256_set1_ps(1.0f);
   const __m256 zero = _mm256_setzero_ps();
@@ -245,7 +421,9 @@ __attribute__((target(BODYSCHEMA_AVX512), always_inline)) inline __m256 spread8_
 __attribute__((target(BODYSCHEMA_AVX512))) std::size_t stats_avx512(std::int32_t* sums,
                                                                     ExactSum* exact,
                                                                     float* inv,
+                                                                    std::int32_t* sq_sum0,
                                                                     const std::int16_t* x,
+                                                                    const std::uint32_t* /*packed*/,
                                                                     std::size_t lags,
                                                                     std::size_t window) {
   std::int32_t s0 = 0;
@@ -254,6 +432,7 @@ __attribute__((target(BODYSCHEMA_AVX512))) std::size_t stats_avx512(std::int32_t
     s0 += x[m];
     q0 += x[m] * x[m];
   }
+  *sq_sum0 = q0;
   const __m512d w = _mm512_set1_pd(static_cast<double>(window));
   const __m512 one = _mm512_set1_ps(1.0f);
   const __m512i last = _mm512_set1_epi32(15);
@@ -299,16 +478,20 @@ __attribute__((target(BODYSCHEMA_AVX512))) std::size_t stats_avx512(std::int32_t
 WindowKernels window_kernels_for(Isa isa) {
   switch (isa) {
     case Isa::scalar:
-    case Isa::armv7em:
     case Isa::sse2:
-      return {pack_scalar, stats_scalar, copy_scalar};
+      return {pack_scalar, pack_reference_scalar, stats_scalar, copy_scalar};
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+    case Isa::armv7em:
+      return {pack_armv7em, pack_reference_armv7em, stats_armv7em, copy_scalar};
+#endif
 #if defined(__x86_64__)
     case Isa::avx2:
-      return detected_isa() >= Isa::avx2 ? WindowKernels{pack_avx2, stats_avx2, copy_avx2}
-                                         : WindowKernels{};
+      return detected_isa() >= Isa::avx2
+                 ? WindowKernels{pack_avx2, pack_reference_scalar, stats_avx2, copy_avx2}
+                 : WindowKernels{};
     case Isa::avx512:
       return detected_isa() >= Isa::avx512
-                 ? WindowKernels{pack_avx512, stats_avx512, copy_avx512}
+                 ? WindowKernels{pack_avx512, pack_reference_scalar, stats_avx512, copy_avx512}
                  : WindowKernels{};
 #endif
     default:

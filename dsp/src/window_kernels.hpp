@@ -2,6 +2,7 @@
 // samples newest first (x[m] = x_j(u - m)).
 //
 //   pack:   packed[m] = pack16(lo[m], hi[m])   (lo = x, hi = x + w)  m < count
+//           (pack_reference: pack16(lo[m], -hi[m]), for the reference sensor)
 //   stats:  S(l) = sum_{m<w} x[l + m],  Q(l) = sum_{m<w} x[l + m]^2  l < lags
 //           sums[l] = S(l),  inv[l] = inverse_spread(w Q(l) - S(l)^2)
 //
@@ -24,9 +25,12 @@ namespace bodyschema::dsp::detail {
 using PackKernel = void (*)(std::uint32_t* packed, const std::int16_t* lo,
                             const std::int16_t* hi, std::size_t count);
 /// Returns the number of flat windows (spread <= 0, inv = 0). x holds lags - 1 + w
-/// samples. exact (nullptr when unused) receives the sums as ExactSum.
+/// samples; packed[l] = pack16(x[l], x[l + w]) for l < lags (the pack kernel's output,
+/// which a variant may read instead of x). exact (nullptr when unused) receives the sums
+/// as ExactSum; sq_sum0 receives Q(0).
 using StatsKernel = std::size_t (*)(std::int32_t* sums, ExactSum* exact, float* inv,
-                                    const std::int16_t* x, std::size_t lags,
+                                    std::int32_t* sq_sum0, const std::int16_t* x,
+                                    const std::uint32_t* packed, std::size_t lags,
                                     std::size_t window);
 /// Copies `count` cached window statistics (and the ExactSum form of the sums, when
 /// exact is not nullptr).
@@ -36,6 +40,8 @@ using CopyKernel = void (*)(std::int32_t* sums, ExactSum* exact, float* inv,
 
 struct WindowKernels {
   PackKernel pack = nullptr;
+  /// packed[m] = pack16(lo[m], -hi[m]): the reference words of a catch-up.
+  PackKernel pack_reference = nullptr;
   StatsKernel stats = nullptr;
   CopyKernel copy = nullptr;
 };

@@ -63,6 +63,16 @@ bodyschema_mps2_image(bodyschema_fw_mps2_an386_ib
   SENSORS 12 WINDOW 80 MAX_LAG 200 EVERY 10 STACK 2048 PROFILE_BINS 0)
 set(_images bodyschema_fw_mps2_an386 bodyschema_fw_mps2_an386_ia bodyschema_fw_mps2_an386_ib)
 
+# The Cortex-M4 kernels of dsp/ against the portable ones, run on the board (they use
+# instructions the host tests cannot run): tests/target/dsp_kernels_image.cpp.
+add_executable(bodyschema_dsp_kernels_image ${PROJECT_SOURCE_DIR}/tests/target/dsp_kernels_image.cpp)
+set_target_properties(bodyschema_dsp_kernels_image PROPERTIES SUFFIX .elf)
+target_link_libraries(bodyschema_dsp_kernels_image PRIVATE bodyschema::dsp
+                      bodyschema::hal_mps2_an386 bodyschema::hal_semihost)
+target_include_directories(bodyschema_dsp_kernels_image PRIVATE ${PROJECT_SOURCE_DIR}/dsp/src)
+target_link_options(bodyschema_dsp_kernels_image PRIVATE -Wl,--defsym=__stack_size=8192)
+bodyschema_warnings(bodyschema_dsp_kernels_image)
+
 if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
   message(STATUS "firmware/mps2_an386: no CMAKE_CROSSCOMPILING_EMULATOR, image tests not registered")
   return()
@@ -111,6 +121,10 @@ add_test(NAME firmware.mps2_an386.no_heap_symbols
                  $<TARGET_FILE:bodyschema_fw_mps2_an386> $<TARGET_FILE:bodyschema_fw_mps2_an386_ia>
                  $<TARGET_FILE:bodyschema_fw_mps2_an386_ib>)
 
+add_test(NAME firmware.mps2_an386.dsp_kernels
+         COMMAND bodyschema_dsp_kernels_image --icount --timeout 120
+                 --expect "^dsp kernels: OK")
+
 # The benchmark runs (speed is never pass/fail; these only check that it runs and
 # reports, CONVENTIONS.md).
 add_test(NAME firmware.mps2_an386.bench_smoke
@@ -122,4 +136,5 @@ set_tests_properties(firmware.mps2_an386.board firmware.mps2_an386.exit_code
                      firmware.mps2_an386.hard_fault firmware.mps2_an386.bad_argument
                      firmware.mps2_an386.ia_arena_too_small firmware.mps2_an386.golden_schema
                      firmware.mps2_an386.no_heap_symbols firmware.mps2_an386.bench_smoke
+                     firmware.mps2_an386.dsp_kernels
                      PROPERTIES LABELS target TIMEOUT 180)

@@ -32,8 +32,8 @@
 // Results are identical with and without it.
 //
 // Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
-// (w + 2T + K) 2 + (2T + K) 4 + Ls 16, with P = n(n-1)/2 pairs and Ls = 2T+1 rounded up
-// to 8; the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
+// (w + 2T + K) 2 + (2T + K + 4) 4 + (Ls + 4) 16, with P = n(n-1)/2 pairs and Ls = 2T+1
+// rounded up to 8 (the 4 extra slots let a partner slide; kPartnerSlack); the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
 // 26 KB at n 12, w 60, T 90, K 10).
 // required_bytes() is exact.
 // Cost: push O(n) (plus n square roots with the cache); prepare_partner O(w + 2T + K)
@@ -73,6 +73,15 @@ inline constexpr bool kExactSums = false;
 using ExactSum = std::int32_t;
 #endif
 
+/// The x86-64 lag kernels load the partner's packed words 64-byte aligned, so there they
+/// are packed afresh for every partner; elsewhere they slide with the partner's window
+/// statistics (LagCovariance::prepare_partner).
+#if defined(__x86_64__)
+inline constexpr bool kSlidePackedPartner = false;
+#else
+inline constexpr bool kSlidePackedPartner = true;
+#endif
+
 namespace detail {
 using LagKernel = void (*)(std::int32_t*, std::size_t, const std::uint32_t*, std::size_t,
                            const std::uint32_t*);
@@ -83,8 +92,9 @@ using ShiftedLagKernel = void (*)(std::int32_t* const*, const std::uint32_t* con
 using ShiftBuilder = void (*)(std::uint32_t*, std::size_t, std::size_t, const std::uint32_t*);
 using PackKernel = void (*)(std::uint32_t*, const std::int16_t*, const std::int16_t*,
                             std::size_t);
-using StatsKernel = std::size_t (*)(std::int32_t*, ExactSum*, float*, const std::int16_t*,
-                                    std::size_t, std::size_t);
+using StatsKernel = std::size_t (*)(std::int32_t*, ExactSum*, float*, std::int32_t*,
+                                    const std::int16_t*, const std::uint32_t*, std::size_t,
+                                    std::size_t);
 using CopyKernel = void (*)(std::int32_t*, ExactSum*, float*, const std::int32_t*, const float*,
                             std::size_t);
 }  // namespace detail
@@ -123,6 +133,8 @@ class LagCovariance {
  public:
   /// Pairs caught up together by catch_up_run() (they share each partner load).
   static constexpr std::size_t kCatchUpGroup = 4;
+  /// Partner statistics slid forward in place (see prepare_partner) before a rebuild.
+  static constexpr std::size_t kPartnerSlack = 4;
 
   /// Bytes the window cache adds (0 without it): the ring of window statistics and the
   /// shifted partner rows.
@@ -148,6 +160,11 @@ class LagCovariance {
     return c.window_cache ? c.every + shifted_stride(c.max_lag) + 16 : packed_length(c);
   }
 
+  /// Words in front of the partner's packed words, for sliding them (see prepare_partner).
+  [[nodiscard]] static constexpr std::size_t packed_slack_words() {
+    return kSlidePackedPartner ? kPartnerSlack : 0;
+  }
+
   /// Partner words a catch-up can read: 2T lags plus K pending samples.
   [[nodiscard]] static constexpr std::size_t packed_length(const LagCovarianceConfig& c) {
     return 2 * c.max_lag + c.every;
@@ -162,10 +179,11 @@ class LagCovariance {
            arena_bytes<std::int64_t>(pairs) +                       // per-pair reference time
            2 * arena_bytes<std::int32_t>(c.sensors) +               // reference-window sums
            arena_bytes<std::int16_t>(depth) +                       // partner raw, newest first
-           arena_bytes<std::uint32_t>(packed_words(c) + 8) +        // partner packed, 64-aligned
-           arena_bytes<std::int32_t>(stride) +                      // partner window sums
-           arena_bytes<ExactSum>(kExactSums ? stride : 0) +          // the same, exact float type
-           arena_bytes<float>(stride) +                             // partner inverse spreads
+           arena_bytes<std::uint32_t>(packed_words(c) + 8 + packed_slack_words()) +  // partner
+                                                                    // packed, 64-aligned
+           arena_bytes<std::int32_t>(stride + kPartnerSlack) +      // partner window sums
+           arena_bytes<ExactSum>(kExactSums ? stride + kPartnerSlack : 0) +  // the same, exact
+           arena_bytes<float>(stride + kPartnerSlack) +             // partner inverse spreads
            arena_bytes<std::uint32_t>(kCatchUpGroup * c.every);     // reference packed samples
   }
 
@@ -186,6 +204,9 @@ class LagCovariance {
 
   /// Builds the partner window of sensor j at the current reference instant.
   /// with_statistics: also compute the shifted-window sums (needed to evaluate).
+  /// The same partner one sample later (the schedule's slices often end and start with
+  /// the same j) keeps 2T of its 2T + 1 window statistics: they describe the windows
+  /// ending at u - l, and only the newest window is new (O(w) instead of O(w + 2T)).
   const PartnerWindow& prepare_partner(std::size_t j, bool with_statistics);
   [[nodiscard]] const PartnerWindow& partner() const { return partner_; }
 
@@ -226,6 +247,11 @@ class LagCovariance {
   std::span<std::int32_t> partner_sums_{};
   std::span<ExactSum> partner_exact_sums_{};
   std::span<float> partner_inv_sd_{};
+  std::size_t partner_offset_ = 0;  // partner_{sums,exact_sums,inv_sd}_ start here
+  std::size_t partner_flat_ = 0;    // flat windows among the partner's 2T + 1
+  std::int32_t partner_sq_sum0_ = 0;  // sum x^2 of the partner's newest window (l = 0)
+  std::size_t packed_length_ = 0;   // packed_length(config)
+  bool partner_ready_ = false;      // partner_ describes partner_.sensor at partner_.reference
   std::span<std::uint32_t> reference_packed_{};
   PartnerWindow partner_{};
   // Window cache (config.window_cache): per sensor, the statistics of the windows ending
@@ -248,6 +274,7 @@ class LagCovariance {
   detail::ShiftedLagKernel shifted_kernel_ = nullptr;
   detail::ShiftBuilder shift_builder_ = nullptr;
   detail::PackKernel pack_ = nullptr;
+  detail::PackKernel pack_reference_ = nullptr;  // (lo, -hi): the catch-up's reference words
   detail::StatsKernel stats_ = nullptr;
   detail::CopyKernel copy_ = nullptr;
   std::size_t window_ = 0;
