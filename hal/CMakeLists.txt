@@ -4,6 +4,9 @@ add_library(bodyschema_hal INTERFACE)
 add_library(bodyschema::hal ALIAS bodyschema_hal)
 target_include_directories(bodyschema_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(bodyschema_hal INTERFACE cxx_std_20)
+# The schema a sink publishes is the estimator's output: its plain data types
+# (dsp::MorphologyEvent) come from dsp/.
+target_link_libraries(bodyschema_hal INTERFACE bodyschema::dsp)
 
 add_subdirectory(can_protocol)
 if(CMAKE_CROSSCOMPILING)

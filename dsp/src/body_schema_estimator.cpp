@@ -22,14 +22,14 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
   const bool ok = covariance_.init(covariance_config(config), carver) &&
                   map_.init(n, config.learning_rate, config.initial_distance,
                             config.initial_similarity, carver) &&
-                  mds_.init(n, config.dims, carver) && clustering_.init(n, carver) &&
+                  mds_.init(n, config.dims, carver) &&
+                  clustering_.init(n, carver, config.event_capacity) &&
                   init_extensions(config, carver);
   r_scratch_ = carver.take<float>(lag_stride(config.max_lag));
   if (!ok || carver.failed()) {
     return Status::arena_too_small;  // unreachable while required_bytes() is exact
   }
   config_ = config;
-  epsilon_ = config.epsilon;
   counters_ = EstimatorCounters{};
   pairs_ = pair_count(n);
   initialised_ = true;
@@ -77,12 +77,10 @@ void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
   }
   if (phase + 1 == config_.every && covariance_.ready()) {
     mds_.update(map_.distances(), config_.mds_iterations);
-    epsilon_ = null_ != nullptr && null_->ready() ? null_->threshold() : config_.epsilon;
-    if (epsilon_ < NullSimilarity::kUndecidable) {
-      clustering_.update(map_.similarities(), epsilon_);
-    } else {
-      ++counters_.clustering_held;  // independent-looking pairs as similar as any: no evidence
-    }
+    const float epsilon = this->epsilon();
+    if (epsilon < NullSimilarity::kUndecidable) {
+      clustering_.update(map_.similarities(), epsilon, counters_.samples);
+    }  // else: independent-looking pairs as similar as any, no evidence to cluster on
     ++counters_.mds_updates;
   }
 }

@@ -6,7 +6,7 @@ namespace {
 constexpr std::uint8_t kNone = 0xFF;
 }
 
-bool Clustering::init(std::size_t sensors, Arena& arena) {
+bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capacity) {
   parent_ = arena.take<std::uint8_t>(sensors);
   labels_ = arena.take<std::uint8_t>(sensors);
   root_label_ = arena.take<std::uint8_t>(sensors);
@@ -14,6 +14,9 @@ bool Clustering::init(std::size_t sensors, Arena& arena) {
   votes_ = arena.take<std::uint16_t>(sensors);
   majority_ = arena.take<std::uint8_t>(sensors);
   majority_votes_ = arena.take<std::uint16_t>(sensors);
+  events_ = event_capacity != 0 ? arena.take<MorphologyEvent>(event_capacity) : std::span<MorphologyEvent>{};
+  events_total_ = 0;
+  updated_ = false;
   if (arena.failed()) {
     return false;
   }
@@ -54,7 +57,8 @@ std::uint8_t Clustering::find(std::uint8_t x) {
   return x;
 }
 
-std::size_t Clustering::update(std::span<const float> similarity, float epsilon) {
+std::size_t Clustering::update(std::span<const float> similarity, float epsilon,
+                               std::uint64_t sample) {
   for (std::size_t i = 0; i < n_; ++i) {
     parent_[i] = static_cast<std::uint8_t>(i);
     root_label_[i] = kNone;
@@ -112,10 +116,79 @@ std::size_t Clustering::update(std::span<const float> similarity, float epsilon)
     label_taken_[chosen] = 1;
     root_label_[pick] = chosen;
   }
+  if (updated_) {
+    record_events(sample);
+  }
+  updated_ = true;
   for (std::size_t i = 0; i < n_; ++i) {
     labels_[i] = root_label_[find(static_cast<std::uint8_t>(i))];
   }
   return count_;
+}
+
+void Clustering::push_event(MorphologyEvent::Kind kind, std::uint8_t label, std::uint8_t parts,
+                            std::uint64_t members, std::uint64_t sample) {
+  ++events_total_;
+  if (events_.empty()) {
+    return;
+  }
+  MorphologyEvent& e = events_[static_cast<std::size_t>((events_total_ - 1) % events_.size())];
+  e.sequence = events_total_;
+  e.sample = sample;
+  e.members = members;
+  e.label = label;
+  e.parts = parts;
+  e.kind = kind;
+}
+
+void Clustering::record_events(std::uint64_t sample) {
+  // Old partition: labels_. New: root_label_[find(i)]. O(n^2), n <= 64.
+  for (std::size_t i = 0; i < n_; ++i) {
+    // Split: the first member of each old cluster looks at the new labels of its cluster.
+    bool first_old = true;
+    for (std::size_t k = 0; k < i; ++k) first_old = first_old && labels_[k] != labels_[i];
+    if (first_old) {
+      std::uint64_t members = 0;
+      std::uint64_t new_labels = 0;
+      for (std::size_t k = 0; k < n_; ++k) {
+        if (labels_[k] == labels_[i]) {
+          members |= std::uint64_t{1} << k;
+          new_labels |= std::uint64_t{1} << root_label_[find(static_cast<std::uint8_t>(k))];
+        }
+      }
+      const auto parts = static_cast<std::uint8_t>(__builtin_popcountll(new_labels));
+      if (parts > 1) {
+        push_event(MorphologyEvent::Kind::split, labels_[i], parts, members, sample);
+      }
+    }
+    // Merge: the root of each new cluster looks at the old labels of its members.
+    if (find(static_cast<std::uint8_t>(i)) == i) {
+      std::uint64_t members = 0;
+      std::uint64_t old_labels = 0;
+      for (std::size_t k = 0; k < n_; ++k) {
+        if (find(static_cast<std::uint8_t>(k)) == i) {
+          members |= std::uint64_t{1} << k;
+          old_labels |= std::uint64_t{1} << labels_[k];
+        }
+      }
+      const auto parts = static_cast<std::uint8_t>(__builtin_popcountll(old_labels));
+      if (parts > 1) {
+        push_event(MorphologyEvent::Kind::merge, root_label_[i], parts, members, sample);
+      }
+    }
+  }
+}
+
+std::size_t Clustering::latest_events(std::span<MorphologyEvent> out) const {
+  if (events_.empty()) {
+    return 0;
+  }
+  const std::uint64_t kept = events_total_ < events_.size() ? events_total_ : events_.size();
+  std::size_t written = 0;
+  for (std::uint64_t s = events_total_ - kept + 1; s <= events_total_ && written < out.size(); ++s) {
+    out[written++] = events_[static_cast<std::size_t>((s - 1) % events_.size())];
+  }
+  return written;
 }
 
 }  // namespace bodyschema::dsp

@@ -94,6 +94,9 @@ hal::SchemaSnapshot snapshot_of(const dsp::BodySchemaEstimator& estimator,
   snap.cluster_count = static_cast<std::uint16_t>(estimator.cluster_count());
   snap.distance = estimator.distances();
   snap.similarity = estimator.similarities();
+  snap.morphology_event_count = estimator.morphology_event_count();
+  snap.morphology_events = estimator.morphology_events();
+  snap.epsilon = estimator.epsilon();
   snap.counters.samples = c.samples;
   snap.counters.evaluations = c.evaluations;
   snap.counters.skipped_flat = c.skipped_flat;

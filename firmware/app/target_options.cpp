@@ -155,6 +155,7 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
   dsp::EstimatorConfig& c = out.config;
   // Targets default to the paper's similarity: it is what fits the images' RAM.
   c.similarity = dsp::Similarity::paper_mean;
+  c.event_capacity = 0;  // counted, not kept: the images' RAM
   for (; k < count; ++k) {
     const std::string_view option(tokens[k]);
     if (k + 1 >= count) return err.fail("option '", option, "' needs a value");

@@ -154,6 +154,8 @@ struct RunResult {
   hal::SourceStats source;
   std::vector<std::pair<std::uint64_t, std::uint16_t>> true_clusters;  // (step, count)
   std::vector<ClusterRow> cluster_rows;  // every kPublishEvery steps, with a simulator
+  std::vector<dsp::MorphologyEvent> events;
+  std::uint64_t events_missed = 0;
 };
 
 /// A file as a firmware::TextOutput, for --dump: the same SchemaText the target images write.
@@ -173,7 +175,9 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
                    const std::vector<float>& truth, const std::set<std::uint64_t>& snapshot_steps,
                    std::uint64_t expected_steps, Progress& progress,
                    const host_sim::SimulatedSource* sim, const std::string& dump = {}) {
-  HostEstimator est(config);
+  dsp::EstimatorConfig with_events = config;
+  with_events.event_capacity = 64;  // publications are 100 samples (10 clustering updates) apart
+  HostEstimator est(with_events);
   if (est.status() != dsp::Status::ok) {
     throw std::runtime_error(std::string("estimator configuration: ") + dsp::to_string(est.status()));
   }
@@ -218,6 +222,8 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
   progress.update(expected_steps);
   result.rows = sink.rows();
   result.snapshots = sink.snapshots();
+  result.events = sink.events();
+  result.events_missed = sink.events_missed();
   result.last = sink.last();
   result.counters = est.get().counters();
   result.source = source.stats();
@@ -392,6 +398,19 @@ void write_outputs(const fs::path& dir, const std::vector<RunResult>& runs, cons
     write_positions(dir / ("positions_" + tag + ".csv"), s, truth, n, dims);
     write_matrix(dir / ("similarity_" + tag + ".csv"), s.similarity, n);
   }
+  {
+    std::ofstream out(dir / "events.csv");
+    out << "sequence,step,kind,label,parts,sensors\n";
+    for (const dsp::MorphologyEvent& e : first.events) {
+      out << e.sequence << ',' << e.sample << ','
+          << (e.kind == dsp::MorphologyEvent::Kind::split ? "split" : "merge") << ','
+          << static_cast<unsigned>(e.label) << ',' << static_cast<unsigned>(e.parts) << ',';
+      const char* sep = "";
+      for (std::size_t k = 0; k < 64; ++k)
+        if ((e.members >> k) & 1U) { out << sep << k; sep = " "; }
+      out << '\n';
+    }
+  }
   if (!first.cluster_rows.empty()) {
     std::ofstream out(dir / "clusters.csv");
     out << "step,clusters,true_clusters,partition_correct,epsilon\n";
@@ -491,7 +510,9 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
   const std::string name = fs::path(scenario.source).stem().string();
   print_table(name, mean_rows(results), scenario.steps, true, runs);
   print_partition(results, seed.value_or(scenario.seed));
-  std::printf("first run: %u clusters at the end; ", static_cast<unsigned>(results.front().rows.empty() ? 0 : results.front().rows.back().clusters));
+  std::printf("first run: %u clusters at the end, %zu morphology events (splits and merges)%s; ",
+              static_cast<unsigned>(results.front().rows.empty() ? 0 : results.front().rows.back().clusters),
+              results.front().events.size(), results.front().events_missed != 0 ? ", some not seen" : "");
   print_counters(results.front());
   if (!out_dir.empty()) {
     write_outputs(out_dir, results, truth, scenario.sensor_count(), config.dims);

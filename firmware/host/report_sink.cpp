@@ -1,5 +1,7 @@
 #include "report_sink.hpp"
 
+#include <algorithm>
+
 #include "dsp/metrics.hpp"
 
 namespace bodyschema::firmware {
@@ -35,6 +37,21 @@ hal::PublishStatus ReportSink::publish(const hal::SchemaSnapshot& s) {
     if (!m::procrustes_align(truth_, s.positions, s.sensor_count, dims_, snap.aligned)) {
       snap.aligned.clear();
     }
+  }
+  // Morphology events not seen before, in sequence order.
+  std::vector<dsp::MorphologyEvent> fresh;
+  for (const dsp::MorphologyEvent& e : s.morphology_events)
+    if (e.sequence > events_seen_) fresh.push_back(e);
+  std::sort(fresh.begin(), fresh.end(),
+            [](const dsp::MorphologyEvent& a, const dsp::MorphologyEvent& b) { return a.sequence < b.sequence; });
+  for (const dsp::MorphologyEvent& e : fresh) {
+    events_missed_ += e.sequence - events_seen_ - 1;
+    events_seen_ = e.sequence;
+    events_.push_back(e);
+  }
+  if (s.morphology_event_count > events_seen_) {  // all of them left the ring unseen
+    events_missed_ += s.morphology_event_count - events_seen_;
+    events_seen_ = s.morphology_event_count;
   }
   // The final publication repeats the last periodic one when the run ends on a multiple.
   if (rows_.empty() || rows_.back().step != step) {

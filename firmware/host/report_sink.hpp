@@ -46,6 +46,10 @@ class ReportSink final : public hal::SchemaSink {
   [[nodiscard]] const std::vector<Snapshot>& snapshots() const { return snapshots_; }
   [[nodiscard]] const Snapshot& last() const { return last_; }
   [[nodiscard]] bool has_truth() const { return !truth_.empty(); }
+  /// Every morphology event published, in order; events_missed() counts those that
+  /// left the estimator's ring before a publication saw them.
+  [[nodiscard]] const std::vector<dsp::MorphologyEvent>& events() const { return events_; }
+  [[nodiscard]] std::uint64_t events_missed() const { return events_missed_; }
 
  private:
   std::vector<float> truth_;
@@ -54,6 +58,9 @@ class ReportSink final : public hal::SchemaSink {
   std::vector<ErrorRow> rows_;
   std::vector<Snapshot> snapshots_;
   Snapshot last_;
+  std::vector<dsp::MorphologyEvent> events_;
+  std::uint64_t events_seen_ = 0;
+  std::uint64_t events_missed_ = 0;
 };
 
 }  // namespace bodyschema::firmware

@@ -77,6 +77,7 @@ constexpr dsp::EstimatorConfig largest_config() {
   // The paper's similarity: the smoothed curves need 8 bytes per pair and lag
   // (docs/FIRMWARE.md), more than these images' RAM.
   c.similarity = dsp::Similarity::paper_mean;
+  c.event_capacity = 0;  // morphology events are counted, not kept (32 bytes each)
   return c;
 }
 constexpr dsp::EstimatorConfig kLargest = largest_config();

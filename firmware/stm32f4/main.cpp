@@ -41,6 +41,7 @@ namespace semihost = bodyschema::hal::semihost;
 constexpr dsp::EstimatorConfig kConfig = [] {
   dsp::EstimatorConfig c;
   c.similarity = dsp::Similarity::paper_mean;
+  c.event_capacity = 0;  // morphology events are counted, not kept (32 bytes each)
   return c;
 }();
 constexpr std::uint32_t kPeriodUs = 64'000;

@@ -9,12 +9,13 @@ namespace bodyschema::dsp {
 namespace {
 
 struct OwnedClustering {
-  explicit OwnedClustering(std::size_t n) : storage(Clustering::required_bytes(n) + 64) {
+  explicit OwnedClustering(std::size_t n, std::size_t events = 0)
+      : storage(Clustering::required_bytes(n, events) + 64) {
     auto* p = storage.data();
     const auto offset =
         (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
-    Arena arena({p + offset, Clustering::required_bytes(n)});
-    ok = c.init(n, arena);
+    Arena arena({p + offset, Clustering::required_bytes(n, events)});
+    ok = c.init(n, arena, events);
   }
   std::vector<std::byte> storage;
   Clustering c;
@@ -68,6 +69,64 @@ TEST(Clustering, LabelsAreStableAcrossSplitAndMerge) {
   // Merge: the majority's label wins.
   o.c.update(blocks(n, {0, 0, 0, 0, 0, 0, 0, 0}, 0.5f, 0.5f), 0.1f);
   for (auto l : o.c.labels()) EXPECT_EQ(l, whole);
+}
+
+TEST(Clustering, SplitsAndMergesAreMorphologyEventsWithTheirStep) {
+  OwnedClustering o(6, 4);
+  ASSERT_TRUE(o.ok);
+  const std::vector<float> one = blocks(6, {0, 0, 0, 0, 0, 0}, 0.5f, 0.05f);
+  const std::vector<float> two = blocks(6, {0, 0, 0, 1, 1, 1}, 0.5f, 0.05f);
+  // The first update replaces "no evidence yet" (six singletons): not an event.
+  o.c.update(one, 0.1f, 100);
+  EXPECT_EQ(o.c.event_count(), 0U);
+  o.c.update(one, 0.1f, 110);
+  EXPECT_EQ(o.c.event_count(), 0U);
+  o.c.update(two, 0.1f, 120);
+  ASSERT_EQ(o.c.event_count(), 1U);
+  MorphologyEvent e[4];
+  ASSERT_EQ(o.c.latest_events(e), 1U);
+  EXPECT_EQ(e[0].kind, MorphologyEvent::Kind::split);
+  EXPECT_EQ(e[0].sample, 120U);
+  EXPECT_EQ(e[0].parts, 2U);
+  EXPECT_EQ(e[0].members, 0b111111U);
+  EXPECT_EQ(e[0].label, o.c.labels()[0]);  // the kept label
+  o.c.update(one, 0.1f, 130);
+  ASSERT_EQ(o.c.event_count(), 2U);
+  ASSERT_EQ(o.c.latest_events(e), 2U);
+  EXPECT_EQ(e[1].kind, MorphologyEvent::Kind::merge);
+  EXPECT_EQ(e[1].sample, 130U);
+  EXPECT_EQ(e[1].parts, 2U);
+  EXPECT_EQ(e[1].members, 0b111111U);
+  EXPECT_EQ(e[1].sequence, 2U);
+}
+
+TEST(Clustering, ASensorChangingBodiesIsASplitAndAMerge) {
+  OwnedClustering o(6, 2);
+  ASSERT_TRUE(o.ok);
+  o.c.update(blocks(6, {0, 0, 0, 1, 1, 1}, 0.5f, 0.05f), 0.1f, 10);
+  o.c.update(blocks(6, {0, 0, 1, 1, 1, 1}, 0.5f, 0.05f), 0.1f, 20);
+  MorphologyEvent e[2];
+  ASSERT_EQ(o.c.latest_events(e), 2U);
+  int splits = 0, merges = 0;
+  for (const MorphologyEvent& x : e) {
+    if (x.kind == MorphologyEvent::Kind::split) {
+      ++splits;
+      EXPECT_EQ(x.members, 0b000111U);  // the cluster sensor 2 left
+    } else {
+      ++merges;
+      EXPECT_EQ(x.members, 0b111100U);  // the cluster sensor 2 joined
+    }
+    EXPECT_EQ(x.sample, 20U);
+  }
+  EXPECT_EQ(splits, 1);
+  EXPECT_EQ(merges, 1);
+  // The ring keeps the latest two; the count goes on.
+  o.c.update(blocks(6, {0, 0, 0, 1, 1, 1}, 0.5f, 0.05f), 0.1f, 30);
+  EXPECT_EQ(o.c.event_count(), 4U);
+  ASSERT_EQ(o.c.latest_events(e), 2U);
+  EXPECT_EQ(e[0].sequence, 3U);
+  EXPECT_EQ(e[1].sequence, 4U);
+  EXPECT_EQ(o.c.event_ring().size(), 2U);
 }
 
 }  // namespace

@@ -50,9 +50,6 @@ struct EstimatorCounters {
   std::uint64_t evaluations = 0;      ///< pair evaluations that updated F-hat and R-hat
   std::uint64_t skipped_flat = 0;     ///< pair evaluations skipped for a flat window
   std::uint64_t mds_updates = 0;      ///< MDS + clustering updates
-  /// Rounds whose clustering was kept unchanged because the null threshold reached
-  /// NullSimilarity::kUndecidable (periodic motion: delayed copies correlate too).
-  std::uint64_t clustering_held = 0;
 };
 
 class BodySchemaEstimator {
@@ -67,7 +64,7 @@ class BodySchemaEstimator {
            arena_bytes<float>(lag_stride(c.max_lag)) +  // R(d) scratch
            IncrementalMap::required_bytes(c.sensor_count) +
            PowerIterationMds::required_bytes(c.sensor_count) +
-           Clustering::required_bytes(c.sensor_count) +
+           Clustering::required_bytes(c.sensor_count, c.event_capacity) +
            (c.similarity == Similarity::smoothed_curve
                 ? arena_bytes<std::byte>(sizeof(SmoothedCorrelation)) +
                       SmoothedCorrelation::required_bytes(c.sensor_count, c.max_lag)
@@ -112,6 +109,12 @@ class BodySchemaEstimator {
   [[nodiscard]] std::span<const float> positions() const { return mds_.positions(); }
   [[nodiscard]] std::span<const std::uint8_t> labels() const { return clustering_.labels(); }
   [[nodiscard]] std::size_t cluster_count() const { return clustering_.cluster_count(); }
+  /// Cluster splits and merges so far, and the latest config().event_capacity of them
+  /// (Clustering::event_ring; each stamped with the sample count at detection).
+  [[nodiscard]] std::uint64_t morphology_event_count() const { return clustering_.event_count(); }
+  [[nodiscard]] std::span<const MorphologyEvent> morphology_events() const {
+    return clustering_.event_ring();
+  }
 
   [[nodiscard]] const LagCovariance& covariance() const { return covariance_; }
   [[nodiscard]] const PowerIterationMds& mds() const { return mds_; }
@@ -119,9 +122,12 @@ class BodySchemaEstimator {
   [[nodiscard]] const SmoothedCorrelation* smoothed() const { return smoothed_; }
   /// The null pairs behind the threshold: nullptr unless uses_null(config()).
   [[nodiscard]] const NullSimilarity* null_similarity() const { return null_; }
-  /// The threshold the last clustering update used: NullSimilarity's once it is ready
-  /// (auto_epsilon), config().epsilon otherwise.
-  [[nodiscard]] float epsilon() const { return epsilon_; }
+  /// The clustering threshold: NullSimilarity's once it is ready (auto_epsilon),
+  /// config().epsilon otherwise. At NullSimilarity::kUndecidable or above the clustering
+  /// is held as it was (periodic motion: delayed copies correlate as well as real pairs).
+  [[nodiscard]] float epsilon() const {
+    return null_ != nullptr && null_->ready() ? null_->threshold() : config_.epsilon;
+  }
   /// Evaluates pair (i, j) now (after sync_all()), without touching F-hat (tests, tools).
   PairEstimate evaluate_now(std::size_t i, std::size_t j, std::span<float> r);
 
@@ -138,7 +144,6 @@ class BodySchemaEstimator {
   // with the paper's method pays two pointers.
   SmoothedCorrelation* smoothed_ = nullptr;
   NullSimilarity* null_ = nullptr;
-  float epsilon_ = 0.0f;
   std::span<float> r_scratch_{};
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;

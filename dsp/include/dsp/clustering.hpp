@@ -8,7 +8,7 @@
 // old labels are all taken gets the smallest unused one. A split therefore keeps the
 // old label on the larger part, and a merge keeps the label of the majority.
 //
-// Memory: 9 n bytes. Cost: O(n^2) per update (O(n^3) worst case when labels collide).
+// Memory: 9 n bytes, plus 32 bytes per kept morphology event. Cost: O(n^2) per update (O(n^3) worst case when labels collide).
 #pragma once
 
 #include <cstddef>
@@ -19,24 +19,59 @@
 
 namespace bodyschema::dsp {
 
+/// A change of the body's structure seen by the clustering (beyond the paper): one
+/// cluster splitting into parts, or clusters merging into one.
+struct MorphologyEvent {
+  enum class Kind : std::uint8_t { split, merge };
+  std::uint64_t sequence = 0;  ///< 1, 2, ... over the estimator's life
+  std::uint64_t sample = 0;    ///< samples pushed when it was detected (set by the caller)
+  std::uint64_t members = 0;   ///< bit k: sensor k; split: the cluster before; merge: after
+  std::uint8_t label = 0;      ///< split: the label the largest part kept; merge: the new label
+  std::uint8_t parts = 0;      ///< split: parts it fell into; merge: clusters that joined
+  Kind kind = Kind::split;
+};
+
 class Clustering {
  public:
-  [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
-    return 5 * arena_bytes<std::uint8_t>(sensors) + 2 * arena_bytes<std::uint16_t>(sensors);
+  [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors,
+                                                            std::size_t event_capacity = 0) {
+    return 5 * arena_bytes<std::uint8_t>(sensors) + 2 * arena_bytes<std::uint16_t>(sensors) +
+           (event_capacity != 0 ? arena_bytes<MorphologyEvent>(event_capacity) : 0);
   }
 
-  bool init(std::size_t sensors, Arena& arena);
+  /// event_capacity: how many of the latest morphology events are kept (0: none).
+  bool init(std::size_t sensors, Arena& arena, std::size_t event_capacity = 0);
 
   /// Recomputes the components of the graph R-hat > epsilon. `similarity` is n x n.
   /// Returns the number of clusters.
-  std::size_t update(std::span<const float> similarity, float epsilon);
+  /// `sample` stamps the morphology events this update finds.
+  std::size_t update(std::span<const float> similarity, float epsilon, std::uint64_t sample = 0);
 
   [[nodiscard]] std::span<const std::uint8_t> labels() const { return labels_; }
   [[nodiscard]] std::size_t cluster_count() const { return count_; }
 
+  /// Splits and merges found by update() since init, the first update excepted (it
+  /// only replaces "no evidence yet"). Every update that changes the partition adds one
+  /// event per cluster that split and per cluster that formed by a merge; a sensor
+  /// moving from one cluster to another is a split of the first and a merge into the
+  /// second. update() stamps them with `sample`.
+  [[nodiscard]] std::uint64_t event_count() const { return events_total_; }
+  /// The kept events, in ring order (order them by sequence).
+  [[nodiscard]] std::span<const MorphologyEvent> event_ring() const {
+    return events_.first(events_total_ < events_.size() ? static_cast<std::size_t>(events_total_)
+                                                        : events_.size());
+  }
+  /// The latest min(event_count(), capacity) events, oldest first, in `out`; returns how
+  /// many were written.
+  std::size_t latest_events(std::span<MorphologyEvent> out) const;
+
+
  private:
   std::uint8_t find(std::uint8_t x);
   std::uint8_t majority_label(std::uint8_t root, bool untaken_only, std::uint16_t& votes);
+  void record_events(std::uint64_t sample);  // labels_ (old) against root_label_ (new)
+  void push_event(MorphologyEvent::Kind kind, std::uint8_t label, std::uint8_t parts,
+                  std::uint64_t members, std::uint64_t sample);
 
   std::span<std::uint8_t> parent_{};
   std::span<std::uint8_t> labels_{};
@@ -45,6 +80,9 @@ class Clustering {
   std::span<std::uint16_t> votes_{};
   std::span<std::uint8_t> majority_{};
   std::span<std::uint16_t> majority_votes_{};
+  std::span<MorphologyEvent> events_{};  // ring: event s at (s - 1) % capacity
+  std::uint32_t events_total_ = 0;
+  bool updated_ = false;  // the first update is not an event
   std::size_t n_ = 0;
   std::size_t count_ = 0;
 };

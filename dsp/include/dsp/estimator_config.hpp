@@ -50,13 +50,18 @@ struct EstimatorConfig {
   bool window_cache = false;
   /// The default is ours; the microcontroller images choose paper_mean (RAM).
   Similarity similarity = Similarity::smoothed_curve;
-  /// lambda_s: per-evaluation smoothing rate of the curve for Similarity::smoothed_curve.
-  float similarity_rate = 0.003f;
   /// Similarity::smoothed_curve only: derive epsilon from time-shifted null pairs
   /// (NullSimilarity) once they are ready; `epsilon` is used until then.
   bool auto_epsilon = true;
+  /// Morphology events (cluster splits and merges) kept for the outputs, 32 bytes each;
+  /// they are counted whatever this is.
+  std::uint8_t event_capacity = 8;
+  /// lambda_s: per-evaluation smoothing rate of the curve for Similarity::smoothed_curve.
+  float similarity_rate = 0.003f;
   /// D, samples by which the null pairs' partner is delayed; 0 = 4 (w + 2T).
   std::uint32_t null_shift = 0;
+  // (Fields ordered so the struct has no padding to spare: it is copied into every
+  // estimator, and the I-a microcontroller image counts its bytes.)
 };
 
 /// Checks a configuration without touching memory. init() calls it first; it is

@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <span>
 
+#include "dsp/clustering.hpp"
+
 namespace bodyschema::hal {
 
 struct SchemaCounters {
@@ -29,6 +31,11 @@ struct SchemaSnapshot {
   std::uint16_t cluster_count = 0;
   std::span<const float> distance;      ///< F-hat, sensor_count x sensor_count (eq. 7)
   std::span<const float> similarity;    ///< R-hat (eq. 9), sensor_count x sensor_count
+  /// Cluster splits and merges (beyond the paper): how many so far, and the latest few
+  /// in ring order (sort by sequence; a sink emits those with a sequence it has not seen).
+  std::uint64_t morphology_event_count = 0;
+  std::span<const dsp::MorphologyEvent> morphology_events;
+  float epsilon = 0.0f;                 ///< the clustering threshold of the last update
   SchemaCounters counters;
 };
 
