@@ -13,7 +13,7 @@
 # makes a second caller wait for the first one's build instead of building again.
 #
 # The config is `make ARCH=um allnoconfig` with the fragment applied (KCONFIG_ALLCONFIG):
-# everything built in, nothing else. Every option the fragment marks "# required" is
+# everything built in, nothing else; the sources' one change is UML's HZ, 100 -> 1000. Every option the fragment marks "# required" is
 # checked in the result; the build fails naming any one Kconfig dropped.
 # Exit 77 (with the reason) when it cannot build here: not Linux, no linux-source-6.1,
 # no compiler or kernel build tools. With CI=true those are failures (exit 1).
@@ -85,6 +85,9 @@ excludes=(--exclude="$pkg/Documentation/[!K]*")
 tar -C "$build" -xf "$tarball" "${excludes[@]}"
 src="$build/$pkg"
 
+# The one change to Debian's sources: UML's fixed HZ of 100 made 1000 (why: the
+# fragment, CONFIG_HZ). Checked below with the config.
+sed -i '/^config HZ$/,/^$/ s/^\tdefault 100$/\tdefault 1000/' "$src/arch/um/Kconfig"
 sed -e 's/[[:space:]]*#.*//' -e '/^$/d' "$fragment" > "$build/fragment.config"
 make -C "$src" ARCH=um KCONFIG_ALLCONFIG="$build/fragment.config" allnoconfig > "$log" 2>&1 || {
   tail -20 "$log" >&2

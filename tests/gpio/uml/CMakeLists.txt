@@ -19,20 +19,38 @@ set_tests_properties(gpio_uml_kernel PROPERTIES LABELS "gpio" FIXTURES_SETUP gpi
 # Debian's gpiod tools on the simulated chip; then, where the project's GPIO programs
 # are built, the backends against it. gpio_suite.sh runs the same set.
 set(GPIO_UML_CHECKS gpiomon_edges gpioget_reads_pull gpioset_drives_value)
+set(GPIO_UML_PROGRAMS "")
 if(TARGET bodyschema_gpio_firmware)
   list(APPEND GPIO_UML_CHECKS missing_chip busy_line)
+  set(GPIO_UML_PROGRAMS $<TARGET_FILE:bodyschema_gpio_firmware>)
+  if(TARGET bodyschema_gpio_sim_driver)
+    list(APPEND GPIO_UML_CHECKS edge_backend_stream edge_backend_schema)
+    list(APPEND GPIO_UML_PROGRAMS $<TARGET_FILE:bodyschema_gpio_sim_driver>)
+    if(TARGET bodyschema_mcp3008_model)
+      list(APPEND GPIO_UML_CHECKS spi_adc_protocol)
+      set(GPIO_UML_KNOWN_GAP spi_adc_exact_codes)
+      list(APPEND GPIO_UML_PROGRAMS $<TARGET_FILE:bodyschema_mcp3008_model>)
+    endif()
+  endif()
 endif()
 
 set(GPIO_UML_OUT ${CMAKE_CURRENT_BINARY_DIR}/suite)
 # (the old results go first, so a guest that never runs cannot leave stale verdicts)
 add_test(NAME gpio_uml_suite
-  COMMAND sh -c "rm -rf \"$1\" && exec \"$2\" --shim \"$3\" --timeout 240 -- \"$4\" \"$5\" \"$6\" \"$1\""
+  COMMAND sh -c "out=\"$1\" run=\"$2\" shim=\"$3\" suite=\"$4\" build=\"$5\" src=\"$6\"; shift 6; rm -rf \"$out\" && exec \"$run\" --shim \"$shim\" --timeout 240 -- \"$suite\" \"$build\" \"$src\" \"$out\" \"$@\""
           gpio_suite ${GPIO_UML_OUT} ${PROJECT_SOURCE_DIR}/tools/uml/uml-run.sh $<TARGET_FILE:bodyschema_uml_shim>
-          ${CMAKE_CURRENT_SOURCE_DIR}/gpio_suite.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+          ${CMAKE_CURRENT_SOURCE_DIR}/gpio_suite.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${GPIO_UML_PROGRAMS})
 set_tests_properties(gpio_uml_suite PROPERTIES LABELS "gpio" FIXTURES_REQUIRED gpio_uml_kernel
   FIXTURES_SETUP gpio_uml SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 foreach(check ${GPIO_UML_CHECKS})
   add_test(NAME gpio_uml.${check} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gpio_result.sh ${GPIO_UML_OUT} ${check})
   set_tests_properties(gpio_uml.${check} PROPERTIES LABELS "gpio" FIXTURES_REQUIRED gpio_uml
+    SKIP_RETURN_CODE 77)
+endforeach()
+# A bar not met yet (tools/test.sh lists it, does not run it): every SPI code exact
+# through the polled ADC model (why not: docs/UML_KERNEL.md).
+foreach(check ${GPIO_UML_KNOWN_GAP})
+  add_test(NAME gpio_uml.${check} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gpio_result.sh ${GPIO_UML_OUT} ${check})
+  set_tests_properties(gpio_uml.${check} PROPERTIES LABELS "gpio;known_gap" FIXTURES_REQUIRED gpio_uml
     SKIP_RETURN_CODE 77)
 endforeach()

@@ -5,13 +5,18 @@
 # OUT/results.txt, one line per check:
 #   PASS name | FAIL name: why
 # and each check's files and logs into OUT/ (the host reads them after).
-#   gpio_suite.sh BUILD_DIR SOURCE_DIR OUT_DIR
-# The checks of the project's GPIO programs run when those are built (BUILD_DIR has
-# them); tests/gpio/uml/CMakeLists.txt registers them under the same condition.
+#   gpio_suite.sh BUILD_DIR SOURCE_DIR OUT_DIR [GPIO_FIRMWARE [SIM_DRIVER [ADC_MODEL]]]
+# The programs: bodyschema-gpio, bodyschema-gpio-sim-driver, bodyschema-mcp3008-model
+# (default: their places in BUILD_DIR). The checks of each run when it is built;
+# tests/gpio/uml/CMakeLists.txt registers them under the same condition.
 set -u
 B=$(cd "$1" && pwd)
 S=$(cd "$2" && pwd)
 OUT=$3
+FW=${4:-$B/firmware/host_gpio/bodyschema-gpio}
+DRIVER=${5:-$B/hal/gpiod/tools/bodyschema-gpio-sim-driver}
+MODEL=${6:-$B/hal/gpiod/tools/bodyschema-mcp3008-model}
+PY=/usr/bin/python3
 SETUP=$S/tools/uml/gpio-sim-setup.sh
 mkdir -p "$OUT"
 : > "$OUT/results.txt"
@@ -19,6 +24,8 @@ cd "$OUT" || exit 1
 start_s=$(date +%s.%N)
 
 pass() { echo "PASS $1" >> results.txt; echo "PASS $1"; }
+# kv FILE KEY: a value from a key=value file (empty when absent)
+kv() { sed -n "s/^$2=//p" "$1" 2>/dev/null | head -1; }
 fail() { echo "FAIL $1: $2" >> results.txt; echo "FAIL $1: $2"; }
 # sim DEV LINES LABEL [LINE_NAME...]: make a chip; sets chip= sysfs= name= label=
 # lines=, or sim_error= (and returns 1)
@@ -94,7 +101,6 @@ wait $set_pid 2>/dev/null
 
 # ---------------------------------------------------------------------------------
 # The project's GPIO programs (built when libgpiod was found).
-FW=$B/firmware/host_gpio/bodyschema-gpio
 if [[ -x "$FW" ]]; then
   # B. Errors a user meets first: the chip is not there, a line is held by another
   #    program. The message names the chip, the line, the holder and the fix.
@@ -130,6 +136,195 @@ if [[ -x "$FW" ]]; then
   [[ -n "$sim_error" ]] || "$SETUP" remove errs || echo "gpio suite: cannot remove the errs chip" >&2
 else
   echo "gpio suite: $FW not built: its checks not run (tests/gpio/uml/CMakeLists.txt registers them only with it)"
+fi
+
+# ---------------------------------------------------------------------------------
+# C. The edge backend: host_sim's ia_avoid thresholded as comparator modules would,
+#    played onto 12 simulated lines in real time (sped up), read back by bodyschema-gpio
+#    from the kernel's edge timestamps. Compared with replaying the thresholded stream
+#    itself: what edge timing costs, cell by cell and in the schema.
+if [[ -x "$FW" && -x "$DRIVER" ]]; then
+  steps=${GPIO_EDGE_STEPS:-3000}
+  speed=${GPIO_EDGE_SPEED:-10}
+  lead=16
+  period_us=$((64000 / speed))
+  # The paper's w = 60, T = 90 give no estimate at all from comparator outputs: a
+  # thresholded ia_avoid sensor changes about once in 125 instants, so some shifted
+  # window of every pair is flat (eq. 1 undefined) and the pair is skipped. A window of
+  # 300 with T = 60 sees edges in most windows (Procrustes error 0.19 after 3000 instants).
+  method="--params ia_avoid --window 300 --max-lag 60"
+  why=""
+  sim edges 12 bodyschema-edges || why=$sim_error
+  # The whole thresholded stream first (no lines: only the CSV), for where the first
+  # change is. The live run's grid is phased on its first edge with `lead` instants
+  # before it, so the reference is the thresholded stream from that instant on.
+  timeout 60 "$DRIVER" --scenario ia_avoid --steps "$steps" --speed 0 --thresholded-csv th_all.csv \
+    --summary th_all.sum 2> th_all.err || why="the driver could not threshold ia_avoid: $(tail -1 th_all.err)"
+  fc=$(kv th_all.sum first_change)
+  [[ -z "$why" && ${fc:--1} -lt 1 ]] && why="no change in the thresholded stream (first_change ${fc:-?})"
+  if [[ -z "$why" ]]; then
+    [[ $fc -lt $lead ]] && lead=$fc
+    skip=$((fc - lead))
+    n_ref=$((steps - skip))
+    { head -1 th_all.csv; tail -n +$((skip + 2)) th_all.csv; } > th_ref.csv
+    printf 'chip = "bodyschema-edges"\nmode = "edges"\nsample_period_us = %d\n' $period_us > edges.toml
+    printf 'lines = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]\nstart_on_first_edge = true\nlead_in_samples = %d\n' \
+      $lead >> edges.toml
+    # Instant 0's levels go onto the lines first (the driver would set them too: its
+    # writes then change nothing), then the reader opens and reads them as its initial
+    # levels, and only once it holds every line does the driver start to play. So the
+    # first edge the reader sees is the stream's first change, however long it takes
+    # to start.
+    k=0
+    for v in $(sed -n 2p th_all.csv | cut -d, -f2- | tr ',' ' '); do
+      if [[ $v -ne 0 ]]; then echo pull-up; else echo pull-down; fi > "$sysfs/sim_gpio$k/pull"
+      k=$((k + 1))
+    done
+    timeout 120 "$FW" --config edges.toml $method --steps $n_ref --idle-exit-ms 3000 \
+      --schema-csv edges_schema.csv --record edges_stream.csv --summary edges.sum 2> edges.err &
+    fw=$!
+    wait_used bodyschema-edges 0 && wait_used bodyschema-edges 11 ||
+      why="bodyschema-gpio never requested the lines ($(tail -1 edges.err))"
+    timeout 120 "$DRIVER" --scenario ia_avoid --steps "$steps" --sysfs "$sysfs" --speed "$speed" \
+      --start-delay-ms 200 --thresholded-csv th.csv --summary driver.sum 2> driver.err &
+    drv=$!
+    wait $drv
+    drv_rc=$?
+    wait $fw
+    fw_rc=$?
+    [[ -z "$why" && $drv_rc -ne 0 ]] && why="driver exit $drv_rc ($(tail -1 driver.err))"
+    [[ -z "$why" && $fw_rc -ne 0 ]] && why="bodyschema-gpio exit $fw_rc ($(tail -1 edges.err))"
+    [[ -z "$why" ]] && ! cmp -s th.csv th_all.csv && why="the driver played a different stream than it thresholded alone"
+    [[ -z "$why" && "$(kv edges.sum samples)" != "$n_ref" ]] && why="$(kv edges.sum samples) samples, expected $n_ref"
+  fi
+  stream_why=$why
+  if [[ -z "$why" ]]; then
+    timeout 60 "$FW" --replay th_ref.csv $method --schema-csv replay_schema.csv --summary replay.sum \
+      2> replay.err || why="replaying the thresholded stream failed: $(tail -1 replay.err)"
+    timeout 60 "$FW" --replay edges_stream.csv $method --schema-csv rereplay_schema.csv \
+      2> rereplay.err || why="replaying the recorded stream failed: $(tail -1 rereplay.err)"
+    timeout 60 $PY "$S/tests/gpio/uml/compare_runs.py" stream th_ref.csv edges_stream.csv > stream_cmp.txt 2>&1 ||
+      why="compare_runs.py stream: $(tail -1 stream_cmp.txt)"
+    timeout 60 $PY "$S/tests/gpio/uml/compare_runs.py" schema replay_schema.csv edges_schema.csv > schema_cmp.txt 2>&1 ||
+      why="compare_runs.py schema: $(tail -1 schema_cmp.txt)"
+    stream_why=$why
+  fi
+  {
+    echo "edge backend, ia_avoid $steps instants at ${speed}x (period ${period_us} us), 12 lines:"
+    echo "  driver: $(tr '\n' ' ' < driver.sum 2>/dev/null)"
+    echo "  reader: $(tr '\n' ' ' < edges.sum 2>/dev/null)"
+    echo "  stream vs thresholded: $(tr '\n' ' ' < stream_cmp.txt 2>/dev/null)"
+    echo "  schema vs thresholded replay: $(tr '\n' ' ' < schema_cmp.txt 2>/dev/null)"
+  } > edge_timing.txt
+  cat edge_timing.txt >&2
+
+  # The stream: every edge read or counted lost, at most 5% of them off their instant,
+  # the grid where it should be; and the live schema is exactly the estimator on the
+  # stream it rebuilt (replaying its record gives the same publications).
+  why=$stream_why
+  sc() { kv stream_cmp.txt "$1"; }
+  if [[ -z "$why" ]]; then
+    edges=$(sc edges)
+    [[ "$(sc offset)" == 0 ]] || why="the rebuilt stream is $(sc offset) instants off the thresholded one"
+    [[ -z "$why" && ${edges:-0} -lt 50 ]] && why="only ${edges:-0} edges played"
+    # (an edge and its undo within one tick reach the reader as one event: counted lost)
+    read_edges=$(kv edges.sum edges)
+    lost=$(kv edges.sum lost_events)
+    [[ -z "$why" && $((read_edges + lost)) -ne $edges ]] &&
+      why="the reader got $read_edges edges and counted $lost lost, $edges played: some neither read nor counted"
+    [[ -z "$why" && $lost -gt $(( edges / 50 )) ]] && why="$lost of $edges edges lost (more than 2%)"
+    [[ -z "$why" && "$(sc edges_unmatched)" != 0 ]] && why="$(sc edges_unmatched) of $edges edges not within 3 instants"
+    shifted=$(( edges - $(sc edge_shift_0) ))
+    [[ -z "$why" && $shifted -gt $(( edges / 20 )) ]] && why="$shifted of $edges edges not on their instant (more than 5%)"
+    [[ -z "$why" && "$(sc missing)" != 0 ]] && why="$(sc missing) samples missing"
+    [[ -z "$why" ]] && ! cmp -s edges_schema.csv rereplay_schema.csv &&
+      why="the live schema differs from replaying the stream it recorded"
+  fi
+  [[ -z "$why" ]] && pass edge_backend_stream || fail edge_backend_stream "$why"
+
+  # The schema: the shape the method learns from the edges is the one it learns from
+  # the thresholded stream (a Procrustes disparity near 0: the same up to the
+  # rotation/reflection MDS leaves free), with the same clusters.
+  why=$stream_why
+  if [[ -z "$why" ]]; then
+    d=$(kv schema_cmp.txt procrustes)
+    awk -v d="$d" 'BEGIN {exit !(d <= 0.01)}' || why="Procrustes disparity $d against the thresholded replay (bound 0.01)"
+    [[ -z "$why" && "$(kv schema_cmp.txt labels_equal)" != 1 ]] && why="the clusters differ from the thresholded replay's"
+    [[ -z "$why" && "$(kv schema_cmp.txt samples_other)" != "$(kv schema_cmp.txt samples_reference)" ]] &&
+      why="the last publications are at $(kv schema_cmp.txt samples_other) and $(kv schema_cmp.txt samples_reference) samples"
+  fi
+  [[ -z "$why" ]] && pass edge_backend_schema || fail edge_backend_schema "$why"
+  [[ -n "$sim_error" ]] || "$SETUP" remove edges || echo "gpio suite: cannot remove the edges chip" >&2
+else
+  echo "gpio suite: $DRIVER or $FW not built: the edge backend checks not run"
+fi
+
+# ---------------------------------------------------------------------------------
+# D. The bit-banged SPI ADC: bodyschema-gpio clocks an MCP3x08 over four simulated
+#    lines (CS, CLK, MOSI as outputs, MISO as an input); bodyschema-mcp3008-model polls
+#    the outputs' simulated values and answers on MISO by its pull, bit by bit.
+#    Exact codes are not reliable here (docs/UML_KERNEL.md, "The SPI ADC"): the model
+#    sees the master's lines only by polling sysfs, and in user-mode Linux on a shared
+#    host two clock phases sometimes pass between two polls (a stall, after which the
+#    master runs its late phases back to back), so a bit is lost and the code shifts.
+#    spi_adc_protocol (CI) asserts what holds all the same: both sides count the same
+#    conversions, and whole instants read exactly the model's codes (no instant can by
+#    chance). spi_adc_exact_codes (label known_gap) asserts every code exact.
+#    The clock runs at a half period of $spi_half_ns ns, far below a real MCP3008's
+#    1.35 MHz: the protocol is checked here, not the speed (the summary has the rate).
+if [[ -x "$FW" && -x "$MODEL" ]]; then
+  spi_half_ns=${GPIO_SPI_HALF_PERIOD_NS:-5000000}
+  spi_poll_us=${GPIO_SPI_POLL_US:-500}
+  # spi_run NAME DEVICE INSTANTS MODEL_VALUE_ARGS...: one run; NAME.csv is the stream read
+  spi_run() {
+    local name=$1 device=$2 instants=$3
+    shift 3
+    printf 'chip = "bodyschema-spi"\nmode = "spi_adc"\nsample_period_us = 1000000\n[spi]\ndevice = "%s"\n' "$device" > "$name.toml"
+    printf 'cs = 0\nclk = 1\nmosi = 2\nmiso = 3\nchannels = [0, 1, 2, 3]\nhalf_period_ns = %d\n' "$spi_half_ns" >> "$name.toml"
+    timeout 120 "$MODEL" --sysfs "$sysfs" --cs 0 --clk 1 --mosi 2 --miso 3 --device "$device" "$@" \
+      --poll-us "$spi_poll_us" --summary "${name}_model.sum" 2> "${name}_model.err" &
+    local model=$!
+    sleep 0.3
+    timeout 120 "$FW" --config "$name.toml" --params ia_avoid --steps "$instants" --record "$name.csv" \
+      --summary "$name.sum" 2> "$name.err"
+    local rc=$?
+    kill $model 2>/dev/null  # (it serves until told to stop, and then writes its summary)
+    wait $model
+    local model_rc=$?
+    echo "$name: $device, $instants instants, CLK half period $spi_half_ns ns: reader $(tr '\n' ' ' < "$name.sum")" >&2
+    echo "$name: model $(tr '\n' ' ' < "${name}_model.sum")" >&2
+    [[ $rc -eq 0 ]] || { echo "bodyschema-gpio exit $rc ($(tail -1 "$name.err"))"; return; }
+    [[ $model_rc -eq 0 ]] || { echo "model exit $model_rc ($(tail -1 "${name}_model.err"))"; return; }
+  }
+  sim spi 4 bodyschema-spi cs clk mosi miso
+  why=$sim_error
+  # Constant codes with every bit both ways (0, 0101010101, 1010101010, 1111111111)
+  [[ -z "$why" ]] && why=$(spi_run spi_const mcp3008 6 --constant 0,341,682,1023)
+  const_why=$why
+  exact_const=$(tail -n +2 spi_const.csv 2>/dev/null | cut -d, -f2- | grep -cx '0,341,682,1023')
+  if [[ -z "$why" ]]; then
+    [[ "$(kv spi_const_model.sum conversions)" == 24 && "$(kv spi_const.sum conversions)" == 24 ]] ||
+      why="conversions: the model counted $(kv spi_const_model.sum conversions), the reader $(kv spi_const.sum conversions); expected 24 (6 instants x 4 channels)"
+    [[ -z "$why" && $exact_const -lt 1 ]] &&
+      why="no instant read the model's codes 0,341,682,1023: $(tail -n +2 spi_const.csv | cut -d, -f2- | tr '\n' ' ')"
+  fi
+  [[ -z "$why" ]] && pass spi_adc_protocol || fail spi_adc_protocol "$why"
+
+  # A changing stream on the 12-bit device: instant k must read the model's frame k.
+  why=$const_why
+  awk 'BEGIN {print "t_us,s0,s1,s2,s3"; for (k = 0; k < 8; k++) printf "%d,%d,%d,%d,%d\n", k * 250000,
+       (k * 273) % 4096, 4095 - (k * 273) % 4096, (k * 1365 + 7) % 4096, k % 2 ? 2730 : 1365}' > spi_model_stream.csv
+  [[ -z "$why" ]] && why=$(spi_run spi_stream mcp3208 8 --csv spi_model_stream.csv)
+  exact_stream=$(( 8 - $(diff <(tail -n +2 spi_model_stream.csv | cut -d, -f2-) <(tail -n +2 spi_stream.csv 2>/dev/null | cut -d, -f2-) | grep -c '^<') ))
+  echo "spi: instants read exactly: $exact_const of 6 (mcp3008, constant codes), $exact_stream of 8 (mcp3208, a changing stream)" | tee spi_exact.txt >&2
+  if [[ -z "$why" ]]; then
+    [[ $exact_const -eq 6 ]] || why="$((6 - exact_const)) of 6 instants of constant codes read wrong"
+    [[ $exact_stream -eq 8 ]] || why="${why:+$why; }$((8 - exact_stream)) of 8 instants of the stream read other codes than the model served"
+  fi
+  [[ -z "$why" ]] && pass spi_adc_exact_codes || fail spi_adc_exact_codes "$why"
+  [[ -n "$sim_error" ]] || "$SETUP" remove spi || echo "gpio suite: cannot remove the spi chip" >&2
+else
+  echo "gpio suite: $MODEL or $FW not built: the SPI ADC checks not run"
 fi
 
 # Completed: each check's verdict is in results.txt (the CTest cases gpio_uml.* read it).
