@@ -10,7 +10,7 @@ tools/deps.sh build test sim can gpio kernel
 jobs=$(nproc 2>/dev/null || echo 2)
 # Tests labelled known_gap assert an acceptance bar the project does not meet yet; they
 # are listed here, not run (run them with: ctest --preset host-release -L known_gap).
-echo "test.sh: not run (label known_gap, see docs/REPRODUCTION.md): paper_scenarios_ib (I-b accuracy bar), paper_scenarios_ii_bar (Experiment II partition within 8,000 / 2,000 steps on every seed)"
+echo "test.sh: not run (label known_gap, see docs/REPRODUCTION.md): paper_scenarios_ib (I-b accuracy bar), paper_scenarios_ii_bar (Experiment II partition within 8,000 / 2,000 steps on every seed), gpio_uml.spi_adc_exact_codes (every SPI code exact through the polled ADC model in user-mode Linux, docs/UML_KERNEL.md)"
 exclude=(-LE known_gap)
 # 1. Every test under AddressSanitizer + UndefinedBehaviorSanitizer.
 cmake --preset host-debug >/dev/null
