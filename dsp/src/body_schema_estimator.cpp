@@ -32,6 +32,7 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
   config_ = config;
   counters_ = EstimatorCounters{};
   pairs_ = pair_count(n);
+  mds_pending_ = false;
   initialised_ = true;
   return Status::ok;
 }
@@ -75,14 +76,8 @@ void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
   if (null_ != nullptr) {
     null_->push(codes, u);
   }
-  if (phase + 1 == config_.every && covariance_.ready()) {
-    mds_.update(map_.distances(), config_.mds_iterations);
-    const float epsilon = this->epsilon();
-    if (epsilon < NullSimilarity::kUndecidable) {
-      clustering_.update(map_.similarities(), epsilon, counters_.samples);
-    }  // else: independent-looking pairs as similar as any, no evidence to cluster on
-    ++counters_.mds_updates;
-  }
+  round_step(phase);
+
 }
 
 void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
@@ -131,6 +126,48 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
       ++j;
     }
   }
+}
+
+void BodySchemaEstimator::round_step(std::size_t phase) {
+  // At the end of a round (phase K - 1) MDS takes F-hat as it is. When K leaves room
+  // the work is spread so that no sample pays all of it (the sampling deadline): phase
+  // K - 1 builds B, phases 0 .. dims - 1 of the next round iterate one eigenvector each
+  // (the last publishes the positions, identical to doing it at once), and phase dims
+  // clusters R-hat. With K < dims + 2 it is all done at K - 1.
+  const std::size_t k = config_.every;
+  const std::size_t dims = config_.dims;
+  const bool spread = k >= dims + 2;
+  if (phase + 1 == k) {
+    if (!covariance_.ready()) return;
+    mds_.begin_update(map_.distances());
+    mds_pending_ = true;
+    if (spread) return;
+    for (std::size_t v = 0; v < dims; ++v) mds_.update_vector(v, config_.mds_iterations);
+    finish_round();
+    cluster();
+    return;
+  }
+  if (!spread || !mds_pending_) return;
+  if (phase < dims) {
+    mds_.update_vector(phase, config_.mds_iterations);
+    if (phase + 1 == dims) finish_round();
+  } else if (phase == dims) {
+    cluster();
+    mds_pending_ = false;
+  }
+}
+
+void BodySchemaEstimator::finish_round() {
+  mds_.finish_update();
+  ++counters_.mds_updates;
+}
+
+void BodySchemaEstimator::cluster() {
+  const float epsilon = this->epsilon();
+  if (epsilon < NullSimilarity::kUndecidable) {
+    clustering_.update(map_.similarities(), epsilon, counters_.samples);
+  }  // else: independent-looking pairs as similar as any, no evidence to cluster on
+  if (config_.every < std::size_t{config_.dims} + 2U) mds_pending_ = false;
 }
 
 std::size_t BodySchemaEstimator::solve_positions(std::size_t max_iterations, float tolerance) {

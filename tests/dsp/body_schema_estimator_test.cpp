@@ -121,7 +121,12 @@ TEST(BodySchemaEstimator, EveryPairIsEvaluatedOncePerRound) {
   EXPECT_NEAR(static_cast<double>(est.counters().evaluations),
               static_cast<double>(ready_samples) * 21.0 / 10.0, 21.0);
   EXPECT_EQ(est.counters().skipped_flat, 0U);
-  EXPECT_EQ(est.counters().mds_updates, (ready_samples + 9) / 10);
+  // MDS starts at the end of each round (u mod K = K - 1) and publishes dims = 2
+  // samples later (the eigenvectors are spread over the next round's first samples).
+  std::uint64_t finished = 0;
+  for (std::uint64_t u = first_ready; u < 2000; ++u)
+    if (u % 10 == 9 && u + 2 < 2000) ++finished;
+  EXPECT_EQ(est.counters().mds_updates, finished);
 }
 
 TEST(BodySchemaEstimator, DelayedSignalsGiveALineLayoutInOrder) {

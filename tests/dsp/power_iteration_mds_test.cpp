@@ -5,6 +5,8 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <bit>
+
 #include <cmath>
 #include <random>
 #include <vector>
@@ -152,6 +154,32 @@ TEST(PowerIterationMds, WarmStartKeepsOrientationAcrossUpdates) {
     moved = std::max(moved, static_cast<double>(std::fabs(first[k] - o.mds.positions()[k])));
   }
   EXPECT_LT(moved, 2.0) << "the map flipped or rotated between updates";
+}
+
+TEST(PowerIterationMds, UpdateInStepsEqualsUpdateAtOnce) {
+  // The estimator spreads an update over samples; the numbers must not change.
+  const std::size_t n = 12;
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-30.0, 30.0);
+  std::vector<double> xyz(3 * n);
+  for (auto& v : xyz) v = u(rng);
+  OwnedMds at_once(n, 3), in_steps(n, 3);
+  for (int round = 0; round < 5; ++round) {
+    for (auto& v : xyz) v += 0.05 * u(rng) / 30.0;
+    const std::vector<float> d = distances_of(xyz, n, 3);
+    at_once.mds.update(d, 4);
+    in_steps.mds.begin_update(d);
+    const std::vector<float> before(in_steps.mds.positions().begin(), in_steps.mds.positions().end());
+    for (std::size_t k = 0; k < 3; ++k) in_steps.mds.update_vector(k, 4);
+    for (std::size_t k = 0; k < before.size(); ++k) {
+      ASSERT_EQ(in_steps.mds.positions()[k], before[k]) << "positions change only at finish";
+    }
+    in_steps.mds.finish_update();
+    for (std::size_t k = 0; k < 3 * n; ++k) {
+      ASSERT_EQ(std::bit_cast<std::uint32_t>(in_steps.mds.positions()[k]),
+                std::bit_cast<std::uint32_t>(at_once.mds.positions()[k])) << k;
+    }
+  }
 }
 
 }  // namespace

@@ -13,8 +13,9 @@
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
 // (u mod K) is evaluated at sample u, so every sample costs the same: the sampling
 // deadline holds on a microcontroller without a burst every K samples. At the end of
-// each round (u mod K == K - 1) MDS and clustering are updated from the current F-hat
-// and R-hat. Outputs describe the reference instant t = u - T (see LagCovariance).
+// each round (u mod K == K - 1) MDS starts from the current F-hat; its eigenvectors
+// are iterated one per sample in the next round's first `dims` samples and the
+// clustering of R-hat follows at sample `dims` (all at once when K < dims + 2). Outputs describe the reference instant t = u - T (see LagCovariance).
 //
 // Bad input: a frame with the wrong number of codes is counted (frames_rejected) and
 // ignored; codes above full scale are clamped and counted (codes_clamped).
@@ -134,6 +135,9 @@ class BodySchemaEstimator {
  private:
   void evaluate_slice(std::size_t phase);
   bool init_extensions(const EstimatorConfig& config, Arena& carver);
+  void round_step(std::size_t phase);
+  void finish_round();
+  void cluster();
 
   EstimatorConfig config_{};
   LagCovariance covariance_;
@@ -148,6 +152,7 @@ class BodySchemaEstimator {
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;
   bool initialised_ = false;
+  bool mds_pending_ = false;  // B built at the end of a round, vectors still to iterate
 };
 
 /// An estimator that owns its memory, sized at compile time for one configuration;

@@ -42,6 +42,15 @@ class PowerIterationMds {
   /// power iterations per eigenvector, warm-started. Bounded cost: use per update.
   void update(std::span<const float> distances, std::size_t iterations);
 
+  /// update() in steps, so a caller can spread it over samples: begin_update() rebuilds
+  /// B from `distances`, update_vector(k) iterates vector k (k = 0 .. dims - 1, in that
+  /// order: deflation uses the vectors before k), finish_update() publishes the new
+  /// positions. The result is identical to update(); positions() keep the previous
+  /// solution until finish_update().
+  void begin_update(std::span<const float> distances) { double_centre(distances); }
+  void update_vector(std::size_t k, std::size_t iterations) { iterate(k, iterations, 0.0f); }
+  void finish_update() { finish(); }
+
   /// Rebuilds B and iterates each vector until no component moves more than
   /// `tolerance` (or `max_iterations`). Returns the most iterations any vector used.
   std::size_t solve(std::span<const float> distances, std::size_t max_iterations,
