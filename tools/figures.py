@@ -4,7 +4,8 @@
     python3 tools/figures.py OUT     # OUT holds ia_avoid/, ia_rotate/, ... from tools/run.sh
 
 Writes OUT/fig5_positions_ia_avoid.png, fig6_error_ia.png, fig7_error_ib.png,
-fig8_positions_ib.png, fig10_clusters_ii.png and fig11_similarity_ii.png; any figure
+fig8_positions_ib.png, fig10_clusters_ii.png, fig11_similarity_ii.png and
+fig11_similarity_ii_paper.png; any figure
 whose inputs are missing is skipped with a message saying which file was missing.
 """
 import csv
@@ -123,14 +124,18 @@ def fig_errors(out, scenarios, out_png, title):
     print("figures.py: wrote", out_png)
 
 
-def fig_clusters(folder, out_png):
+def fig_clusters(folder, out_png, paper_folder=None):
     path = os.path.join(folder, "errors.csv")
     if not os.path.exists(path):
         skip("Fig. 10", path)
         return
     rows = read_rows(path)
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    ax.plot(column(rows, "step"), column(rows, "clusters"), "-", label="estimated (eq. 10)")
+    ax.plot(column(rows, "step"), column(rows, "clusters"), "-", label="ours (smoothed curve, null threshold)")
+    paper = os.path.join(paper_folder, "errors.csv") if paper_folder else None
+    if paper and os.path.exists(paper):
+        p = read_rows(paper)
+        ax.plot(column(p, "step"), column(p, "clusters"), "-", alpha=0.6, label="paper's eq. 8, epsilon 0.1")
     truth = os.path.join(folder, "true_clusters.csv")
     if os.path.exists(truth):
         t = read_rows(truth)
@@ -146,7 +151,7 @@ def fig_clusters(folder, out_png):
     print("figures.py: wrote", out_png)
 
 
-def fig_similarity(folder, out_png, wanted):
+def fig_similarity(folder, out_png, wanted, what="ours: peak of the smoothed curve"):
     snaps = snapshot_files(folder, "similarity_") if os.path.isdir(folder) else []
     if not snaps:
         skip("Fig. 11", os.path.join(folder, "similarity_*.csv"))
@@ -163,7 +168,7 @@ def fig_similarity(folder, out_png, wanted):
         ax.axvline(n / 2 - 0.5, color="w", ls=":")
         ax.set_title(f"{step} steps")
     fig.colorbar(im, ax=axes, shrink=0.8)
-    fig.suptitle("Experiment II: similarity matrix R-hat (eq. 9); dotted: K1 | K2")
+    fig.suptitle(f"Experiment II: similarity matrix R-hat ({what}); dotted: K1 | K2")
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
     print("figures.py: wrote", out_png)
@@ -181,9 +186,13 @@ def main():
     fig_errors(out, [("ib_walk", "(d) walk")], os.path.join(out, "fig7_error_ib.png"), "Fig. 7: Experiment I-b")
     fig_positions(os.path.join(out, "ib_walk"), os.path.join(out, "fig8_positions_ib.png"),
                   [0, 5000, None], "Fig. 8: I-b (d)", 3)
-    fig_clusters(os.path.join(out, "ii_two_robots"), os.path.join(out, "fig10_clusters_ii.png"))
+    fig_clusters(os.path.join(out, "ii_two_robots"), os.path.join(out, "fig10_clusters_ii.png"),
+                 os.path.join(out, "ii_two_robots_paper"))
     fig_similarity(os.path.join(out, "ii_two_robots"), os.path.join(out, "fig11_similarity_ii.png"),
                    [45000, 95000, 145000])
+    fig_similarity(os.path.join(out, "ii_two_robots_paper"),
+                   os.path.join(out, "fig11_similarity_ii_paper.png"), [45000, 95000, 145000],
+                   "the paper's eq. 8 mean, eq. 9")
     return 0
 
 

@@ -23,6 +23,8 @@ bin=build/run/firmware/host/bodyschema
 for s in ia_rotate ia_random ib_walk ii_two_robots; do
   "$bin" run "$s" --out "$out/$s" "$@"
 done
+# Experiment II with the paper's literal similarity (eq. 8) as well, for Figs. 10 and 11.
+"$bin" run ii_two_robots --method paper --out "$out/ii_two_robots_paper" "$@"
 # Debian's interpreter, which has python3-matplotlib (a python3 earlier on PATH may not).
 /usr/bin/python3 tools/figures.py "$out"
 echo "figures and CSV files in $out/"
