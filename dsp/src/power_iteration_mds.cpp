@@ -32,23 +32,29 @@ bool PowerIterationMds::init(std::size_t sensors, std::size_t dims, Arena& arena
 }
 
 void PowerIterationMds::double_centre(std::span<const float> distances) {
-  const float inv_n = 1.0f / static_cast<float>(n_);
+  // Over the included sensors only: excluded rows and columns of B are 0, so their
+  // components of every eigenvector stay 0 and they do not move the others' centre.
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n_; ++i) count += included(i) ? 1U : 0U;
+  const float inv_n = count != 0 ? 1.0f / static_cast<float>(count) : 0.0f;
   float* row_mean = work_.data();
   float grand = 0.0f;
   for (std::size_t i = 0; i < n_; ++i) {
     float s = 0.0f;
     for (std::size_t j = 0; j < n_; ++j) {
-      const float d = distances[i * n_ + j];
+      const float d = included(j) ? distances[i * n_ + j] : 0.0f;
       b_[i * n_ + j] = d * d;
       s += d * d;
     }
-    row_mean[i] = s * inv_n;
+    row_mean[i] = included(i) ? s * inv_n : 0.0f;
     grand += row_mean[i];
   }
   grand *= inv_n;
   for (std::size_t i = 0; i < n_; ++i) {
     for (std::size_t j = 0; j < n_; ++j) {
-      b_[i * n_ + j] = -0.5f * (((b_[i * n_ + j] - row_mean[i]) - row_mean[j]) + grand);
+      b_[i * n_ + j] = included(i) && included(j)
+                           ? -0.5f * (((b_[i * n_ + j] - row_mean[i]) - row_mean[j]) + grand)
+                           : 0.0f;
     }
   }
 }
@@ -81,12 +87,14 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
   // Deterministic start, not orthogonal to low-order structure in practice.
   const auto cold_start = [&]() {
     for (std::size_t i = 0; i < n_; ++i) {
-      v[i] = static_cast<float>((i * (2 * k + 3) + k) % 7) - 3.0f + 0.25f * static_cast<float>(i);
+      v[i] = included(i) ? static_cast<float>((i * (2 * k + 3) + k) % 7) - 3.0f +
+                               0.25f * static_cast<float>(i)
+                         : 0.0f;
     }
     project_out_found(v);
     if (!normalise(v)) {
       for (std::size_t i = 0; i < n_; ++i) {
-        v[i] = (i == k) ? 1.0f : 0.0f;
+        v[i] = (i == k && included(i)) ? 1.0f : 0.0f;
       }
       project_out_found(v);
       normalise(v);
@@ -110,7 +118,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
   for (int pass = 0; pass < 2; ++pass) {
     for (std::size_t it = 0; it < max_iterations; ++it) {
       for (std::size_t i = 0; i < n_; ++i) {
-        y[i] = dot(b_.data() + i * n_, v, n_) + shift * v[i];
+        y[i] = included(i) ? dot(b_.data() + i * n_, v, n_) + shift * v[i] : 0.0f;
       }
       project_out_found(y);
       if (!normalise(y)) {

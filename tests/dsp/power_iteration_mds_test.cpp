@@ -182,5 +182,44 @@ TEST(PowerIterationMds, UpdateInStepsEqualsUpdateAtOnce) {
   }
 }
 
+TEST(PowerIterationMds, ExcludedSensorsDoNotMoveTheOthers) {
+  // 10 sensors of a known layout plus 2 with garbage distances (a dead and a noisy
+  // sensor): excluding the two gives the 10 the map MDS gives them alone.
+  const std::size_t n = 12, good = 10;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-30.0, 30.0);
+  std::vector<double> xy(2 * n);
+  for (auto& v : xy) v = u(rng);
+  std::vector<float> d = distances_of(xy, n, 2);
+  for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t bad : {std::size_t{3}, std::size_t{7}}) {
+      if (j == bad) continue;
+      d[bad * n + j] = d[j * n + bad] = bad == 3 ? 0.0f : static_cast<float>(90.0 + u(rng));
+    }
+  }
+  OwnedMds o(n, 2);
+  o.mds.set_included(~std::uint64_t{0} & ~(std::uint64_t{1} << 3) & ~(std::uint64_t{1} << 7));
+  o.mds.solve(d, 5000, 1e-7f);
+  std::vector<double> truth_kept;
+  std::vector<float> kept;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i == 3 || i == 7) {
+      EXPECT_EQ(o.mds.positions()[2 * i], 0.0f);
+      EXPECT_EQ(o.mds.positions()[2 * i + 1], 0.0f);
+      continue;
+    }
+    truth_kept.insert(truth_kept.end(), {xy[2 * i], xy[2 * i + 1]});
+    kept.insert(kept.end(), {o.mds.positions()[2 * i], o.mds.positions()[2 * i + 1]});
+  }
+  EXPECT_LT(procrustes(truth_kept, kept, good, 2), 1e-4);
+  // Without the exclusion the same distances distort the good sensors' map.
+  OwnedMds all(n, 2);
+  all.mds.solve(d, 5000, 1e-7f);
+  std::vector<float> all_kept;
+  for (std::size_t i = 0; i < n; ++i)
+    if (i != 3 && i != 7) all_kept.insert(all_kept.end(), {all.mds.positions()[2 * i], all.mds.positions()[2 * i + 1]});
+  EXPECT_GT(procrustes(truth_kept, all_kept, good, 2), 0.05);
+}
+
 }  // namespace
 }  // namespace bodyschema::dsp

@@ -48,6 +48,12 @@ class PowerIterationMds {
   /// positions. The result is identical to update(); positions() keep the previous
   /// solution until finish_update().
   void begin_update(std::span<const float> distances) { double_centre(distances); }
+
+  /// Sensors to map: bit i set = sensor i is included (default all). Excluded sensors
+  /// (faulty ones) get position 0 and do not affect the others: B is double-centred over
+  /// the included ones only. Takes effect at the next (begin_)update or solve.
+  void set_included(std::uint64_t mask) { included_ = mask; }
+  [[nodiscard]] std::uint64_t included_mask() const { return included_; }
   void update_vector(std::size_t k, std::size_t iterations) { iterate(k, iterations, 0.0f); }
   void finish_update() { finish(); }
 
@@ -79,6 +85,7 @@ class PowerIterationMds {
 
  private:
   void double_centre(std::span<const float> distances);
+  [[nodiscard]] bool included(std::size_t i) const { return ((included_ >> i) & 1U) != 0U; }
   std::size_t iterate(std::size_t k, std::size_t max_iterations, float tolerance);
   std::size_t iterate_all(std::size_t max_iterations, float tolerance);
   void finish();
@@ -87,6 +94,7 @@ class PowerIterationMds {
   std::span<float> vectors_{};    // dims x n, vector k at [k n, (k+1) n)
   std::span<float> positions_{};  // n x dims
   std::span<float> work_{};       // n
+  std::uint64_t included_ = ~std::uint64_t{0};
   std::span<float> previous_{};   // n
   float eigenvalues_[kMaxDims] = {0.f, 0.f, 0.f};
   std::size_t n_ = 0;
