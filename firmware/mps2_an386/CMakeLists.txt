@@ -51,14 +51,15 @@ function(bodyschema_mps2_image name)
     VERBATIM)
 endfunction()
 
-# Stacks: the painted high-water mark is 1,280 B for `run`, 1,448 B for `bench` (with
-# the SysTick interrupt's frame) and 620 B for `board` (docs/FIRMWARE.md). The small
-# images reserve 2 KiB, which keeps the I-a image within 64 KiB of RAM; an overflow runs
-# off the bottom of RAM into a BusFault that the fault handler reports, never into data.
+# Stacks: the painted high-water mark is 1,288 B for `run`, 1,456 B for `bench` (with
+# the SysTick interrupt's frame) and 628 B for `board` (docs/FIRMWARE.md). The I-a image
+# reserves 1,920 B (464 B above the deepest), which keeps it within 64 KiB of RAM, the
+# I-b image 2 KiB; an overflow runs off the bottom of RAM into a BusFault that the fault
+# handler reports, never into data.
 bodyschema_mps2_image(bodyschema_fw_mps2_an386
   SENSORS 64 WINDOW 128 MAX_LAG 200 EVERY 16 STACK 65536 PROFILE_BINS 16384)
 bodyschema_mps2_image(bodyschema_fw_mps2_an386_ia
-  SENSORS 12 WINDOW 60 MAX_LAG 90 EVERY 10 STACK 2048 PROFILE_BINS 0)
+  SENSORS 12 WINDOW 60 MAX_LAG 90 EVERY 10 STACK 1920 PROFILE_BINS 0)
 bodyschema_mps2_image(bodyschema_fw_mps2_an386_ib
   SENSORS 12 WINDOW 80 MAX_LAG 200 EVERY 10 STACK 2048 PROFILE_BINS 0)
 set(_images bodyschema_fw_mps2_an386 bodyschema_fw_mps2_an386_ia bodyschema_fw_mps2_an386_ib)
