@@ -139,6 +139,7 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
   const bool spread = k >= dims + 2;
   if (phase + 1 == k) {
     if (!covariance_.ready()) return;
+    mds_.set_included(healthy_sensors());
     mds_.begin_update(map_.distances());
     mds_pending_ = true;
     if (spread) return;
@@ -155,6 +156,36 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
     cluster();
     mds_pending_ = false;
   }
+}
+
+std::uint64_t BodySchemaEstimator::healthy_sensors() const {
+  // Beyond the paper: sensors whose distances would only distort the map are left out
+  // of it. Flat: the window ending at the reference instant has zero variance (a dead
+  // or stuck sensor; its pairs give no TDOA). Isolated (smoothed-curve similarity, once
+  // the null threshold exists): no other sensor's S exceeds the threshold, so every
+  // TDOA it has is noise (a very noisy or disconnected sensor). If that would leave too
+  // few sensors for the map, nobody is left out.
+  const std::size_t n = config_.sensor_count;
+  const float epsilon = this->epsilon();
+  const bool judge_isolation = null_ != nullptr && null_->ready() &&
+                               epsilon < NullSimilarity::kUndecidable;
+  std::uint64_t healthy = 0;
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    bool ok = covariance_.reference_window(k).spread > 0;
+    if (ok && judge_isolation) {
+      bool linked = false;
+      for (std::size_t j = 0; j < n && !linked; ++j) {
+        linked = j != k && map_.similarity(k, j) > epsilon;
+      }
+      ok = linked;
+    }
+    if (ok) {
+      healthy |= std::uint64_t{1} << k;
+      ++count;
+    }
+  }
+  return count >= std::size_t{config_.dims} + 2U ? healthy : ~std::uint64_t{0};
 }
 
 void BodySchemaEstimator::finish_round() {

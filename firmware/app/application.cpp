@@ -97,6 +97,7 @@ hal::SchemaSnapshot snapshot_of(const dsp::BodySchemaEstimator& estimator,
   snap.morphology_event_count = estimator.morphology_event_count();
   snap.morphology_events = estimator.morphology_events();
   snap.epsilon = estimator.epsilon();
+  snap.excluded_sensors = estimator.excluded_sensors();
   snap.counters.samples = c.samples;
   snap.counters.evaluations = c.evaluations;
   snap.counters.skipped_flat = c.skipped_flat;

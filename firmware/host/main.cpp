@@ -156,6 +156,7 @@ struct RunResult {
   std::vector<ClusterRow> cluster_rows;  // every kPublishEvery steps, with a simulator
   std::vector<dsp::MorphologyEvent> events;
   std::uint64_t events_missed = 0;
+  std::uint64_t excluded = 0;  // sensors left out of the final map
 };
 
 /// A file as a firmware::TextOutput, for --dump: the same SchemaText the target images write.
@@ -224,6 +225,7 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
   result.snapshots = sink.snapshots();
   result.events = sink.events();
   result.events_missed = sink.events_missed();
+  result.excluded = sink.excluded();
   result.last = sink.last();
   result.counters = est.get().counters();
   result.source = source.stats();
@@ -513,6 +515,12 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
   std::printf("first run: %u clusters at the end, %zu morphology events (splits and merges)%s; ",
               static_cast<unsigned>(results.front().rows.empty() ? 0 : results.front().rows.back().clusters),
               results.front().events.size(), results.front().events_missed != 0 ? ", some not seen" : "");
+  if (results.front().excluded != 0) {
+    std::printf("sensors left out of the map as faulty (errors are over the others):");
+    for (std::size_t k = 0; k < 64; ++k)
+      if ((results.front().excluded >> k) & 1U) std::printf(" %zu", k);
+    std::printf("; ");
+  }
   print_counters(results.front());
   if (!out_dir.empty()) {
     write_outputs(out_dir, results, truth, scenario.sensor_count(), config.dims);

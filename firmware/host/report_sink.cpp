@@ -29,10 +29,22 @@ hal::PublishStatus ReportSink::publish(const hal::SchemaSnapshot& s) {
   snap.similarity.assign(s.similarity.begin(), s.similarity.end());
   snap.distance.assign(s.distance.begin(), s.distance.end());
   snap.labels.assign(s.labels.begin(), s.labels.end());
+  excluded_ = s.excluded_sensors;
   if (!truth_.empty() && s.counters.mds_updates > 0) {
-    row.relative = valid(m::relative_error(truth_, s.positions, s.sensor_count, dims_));
-    row.relative_mirror = valid(m::relative_error_mirror(truth_, s.positions, s.sensor_count, dims_));
-    row.procrustes = valid(m::procrustes_error(truth_, s.positions, s.sensor_count, dims_));
+    // Errors over the sensors in the map: one left out as faulty has no position.
+    std::vector<float> truth_in, est_in;
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < s.sensor_count; ++i) {
+      if ((s.excluded_sensors >> i) & 1U) continue;
+      ++kept;
+      for (std::size_t d = 0; d < dims_; ++d) {
+        truth_in.push_back(truth_[i * dims_ + d]);
+        est_in.push_back(s.positions[i * dims_ + d]);
+      }
+    }
+    row.relative = valid(m::relative_error(truth_in, est_in, kept, dims_));
+    row.relative_mirror = valid(m::relative_error_mirror(truth_in, est_in, kept, dims_));
+    row.procrustes = valid(m::procrustes_error(truth_in, est_in, kept, dims_));
     snap.aligned.resize(snap.positions.size());
     if (!m::procrustes_align(truth_, s.positions, s.sensor_count, dims_, snap.aligned)) {
       snap.aligned.clear();

@@ -50,6 +50,9 @@ class ReportSink final : public hal::SchemaSink {
   /// left the estimator's ring before a publication saw them.
   [[nodiscard]] const std::vector<dsp::MorphologyEvent>& events() const { return events_; }
   [[nodiscard]] std::uint64_t events_missed() const { return events_missed_; }
+  /// Sensors left out of the last published map (bit k: sensor k); the error metrics
+  /// are over the others.
+  [[nodiscard]] std::uint64_t excluded() const { return excluded_; }
 
  private:
   std::vector<float> truth_;
@@ -61,6 +64,7 @@ class ReportSink final : public hal::SchemaSink {
   std::vector<dsp::MorphologyEvent> events_;
   std::uint64_t events_seen_ = 0;
   std::uint64_t events_missed_ = 0;
+  std::uint64_t excluded_ = 0;
 };
 
 }  // namespace bodyschema::firmware

@@ -118,6 +118,22 @@ class TableReader {
     return v;
   }
 
+  /// An array of sensor indices (integers in [0, 63]); empty when absent.
+  std::vector<std::uint16_t> sensor_list(std::string_view key) {
+    const toml::node* node = take(key);
+    std::vector<std::uint16_t> out;
+    if (node == nullptr) return out;
+    const toml::array* a = node->as_array();
+    if (a == nullptr) fail(key, "expected an array of sensor indices, got " + describe(*node), node);
+    for (const toml::node& e : *a) {
+      if (!e.is_integer() || *e.value<std::int64_t>() < 0 || *e.value<std::int64_t>() > 63) {
+        fail(key, "expected sensor indices in [0, 63], got " + describe(e), &e);
+      }
+      out.push_back(static_cast<std::uint16_t>(*e.value<std::int64_t>()));
+    }
+    return out;
+  }
+
   std::string text(std::string_view key, std::optional<std::string> fallback = {}) {
     const toml::node* node = take(key);
     if (node == nullptr) {
@@ -616,7 +632,18 @@ Scenario parse_scenario(std::string_view toml_text, std::string_view source) {
   }
   read_motion(reader.table("motion", true), s.motion, s.robot);
   read_obstacles(reader, s.obstacles);
-  reader.finish("run, method, arena, light, robot, pair, motion, obstacles");
+  {
+    TableReader faults = reader.table("faults", false);
+    FaultParameters& f = s.faults;
+    f.dead = faults.sensor_list("dead");
+    f.stuck = faults.sensor_list("stuck");
+    f.stuck_code = faults.number("stuck_code", Range{0.0, 65535.0}, f.stuck_code);
+    f.noisy = faults.sensor_list("noisy");
+    f.noisy_sigma_codes = faults.number("noisy_sigma_codes", Range{0.0, 1e5}, f.noisy_sigma_codes);
+    f.sample_loss = faults.number("sample_loss", Range{0.0, 1.0, false, true}, f.sample_loss);
+    faults.finish("dead, stuck, stuck_code, noisy, noisy_sigma_codes, sample_loss");
+  }
+  reader.finish("run, method, arena, light, robot, pair, motion, obstacles, faults");
 
   validate(s);
   return s;
@@ -653,6 +680,14 @@ void validate(const Scenario& s) {
     invalid(s, "method.learning_rate", "lambda must be in (0, 1]");
   }
   if (m.dims != 2 && m.dims != 3) invalid(s, "method.dims", "must be 2 or 3");
+  for (const auto* list : {&s.faults.dead, &s.faults.stuck, &s.faults.noisy}) {
+    for (std::uint16_t k : *list) {
+      if (k >= s.sensor_count()) {
+        invalid(s, "faults", "sensor " + std::to_string(k) + " does not exist (the robot has " +
+                                 std::to_string(s.sensor_count()) + ")");
+      }
+    }
+  }
   if (!(s.arena_size_m > 0.0)) invalid(s, "arena.size_m", "must be > 0");
   if (!(s.light.position_m.z() > 0.0)) invalid(s, "light.position_m", "the light must be above the floor");
   if (!(s.light.gain_codes > 0.0)) invalid(s, "light.gain_codes", "must be > 0");

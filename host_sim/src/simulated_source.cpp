@@ -23,17 +23,20 @@ constexpr double kRayStartOffset_m = 1e-4;
 // controllers (in KheperaFleet), 3 the quadruped.
 constexpr std::uint64_t kNoiseStream = 0;
 constexpr std::uint64_t kQuadrupedStream = 3;
+constexpr std::uint64_t kFaultStream = 4;  // its own, so a scenario without faults is unchanged
 
 }  // namespace
 
 struct SimulatedSource::Impl {
   Impl(const Scenario& s, std::uint64_t seed_value)
-      : scenario(s), seed(seed_value), world(World::from(s)), noise(derive_seed(seed_value, kNoiseStream)) {}
+      : scenario(s), seed(seed_value), world(World::from(s)), noise(derive_seed(seed_value, kNoiseStream)),
+        faults(derive_seed(seed_value, kFaultStream)) {}
 
   Scenario scenario;
   std::uint64_t seed;
   World world;
   RandomStream noise;
+  RandomStream faults;
   std::optional<KheperaFleet> fleet;
   std::optional<Quadruped> walker;
 
@@ -210,6 +213,22 @@ hal::ReadStatus SimulatedSource::read(hal::SampleFrame& out) {
   }
   out.t_us = m.step * m.scenario.step_us;
   out.missing = 0;
+  const FaultParameters& f = m.scenario.faults;
+  if (f.any()) {
+    for (std::uint16_t k : f.noisy) {
+      out.codes[k] = to_code(static_cast<double>(out.codes[k]) + f.noisy_sigma_codes * m.faults.normal());
+    }
+    for (std::uint16_t k : f.dead) out.codes[k] = to_code(light.ambient_codes);
+    for (std::uint16_t k : f.stuck) out.codes[k] = to_code(f.stuck_code);
+    if (f.sample_loss > 0.0) {
+      for (std::size_t k = 0; k < n; ++k) {
+        if (m.faults.uniform() < f.sample_loss) {
+          out.missing |= std::uint64_t{1} << k;
+          ++m.stats.samples_missing;
+        }
+      }
+    }
+  }
   out.sensor_count = static_cast<std::uint16_t>(n);
 
   if (m.walker) {

@@ -207,5 +207,38 @@ TEST(BodySchemaEstimator, PaperMethodAllocatesNoSmoothingState) {
   EXPECT_EQ(est.null_similarity(), nullptr);
 }
 
+TEST(BodySchemaEstimator, AFlatSensorIsLeftOutOfTheMapAndTheOthersStay) {
+  // Six sensors along a line see one travelling signal with delays 0, 3, 6, ...; sensor
+  // 2 is dead (a constant code). It is excluded (position 0) and the other five keep
+  // their order along the line.
+  for (const Similarity method : {Similarity::paper_mean, Similarity::smoothed_curve}) {
+    EstimatorConfig c = robust_config(6);
+    c.similarity = method;
+    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
+    BodySchemaEstimator est;
+    ASSERT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
+    const auto a = test::band_limited_noise(6064, 0.95, 41);
+    std::vector<std::uint16_t> frame(6);
+    for (std::size_t s = 0; s < 6000; ++s) {
+      for (std::size_t k = 0; k < 6; ++k) {
+        frame[k] = k == 2 ? std::uint16_t{1000} : test::to_code(2048.0 + 600.0 * a[s + 40 - 3 * k]);
+      }
+      est.push(frame);
+    }
+    EXPECT_EQ(est.excluded_sensors(), std::uint64_t{1} << 2);
+    EXPECT_GT(est.counters().skipped_flat, 0U);
+    const auto x = est.positions();
+    EXPECT_EQ(x[2 * 2], 0.0f);
+    EXPECT_EQ(x[2 * 2 + 1], 0.0f);
+    // The others in order along the first axis (either direction).
+    const float sign = x[2 * 5] > x[0] ? 1.0f : -1.0f;
+    float last = sign * x[0];
+    for (std::size_t k : {std::size_t{1}, std::size_t{3}, std::size_t{4}, std::size_t{5}}) {
+      EXPECT_GT(sign * x[2 * k], last) << "sensor " << k;
+      last = sign * x[2 * k];
+    }
+  }
+}
+
 }  // namespace
 }  // namespace bodyschema::dsp

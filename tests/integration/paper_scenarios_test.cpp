@@ -23,6 +23,7 @@ namespace {
 struct Outcome {
   std::vector<firmware::ErrorRow> rows;
   dsp::EstimatorCounters counters;
+  std::uint64_t excluded = 0;
 };
 
 Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
@@ -46,7 +47,7 @@ Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
   firmware::ReportSink sink(truth, c.dims, {});
   firmware::Application app(sim, sink, est, {.publish_every = 100, .max_samples = 0});
   EXPECT_EQ(app.run(), firmware::StopReason::end_of_stream);
-  return {sink.rows(), est.counters()};
+  return {sink.rows(), est.counters(), est.excluded_sensors()};
 }
 
 double procrustes_at(const Outcome& o, std::uint64_t step) {
@@ -65,6 +66,23 @@ TEST(PaperScenarios, IaObstacleAvoidanceThreeSeedsWithinPointFifteenBy8000Steps)
                 static_cast<unsigned long long>(seed), e);
     sum += e;
     EXPECT_EQ(o.counters.skipped_flat, 0U);
+  }
+  EXPECT_LE(sum / 3.0, 0.15);
+}
+
+// Beyond the paper: I-a (c) with sensor 3 dead, 7 stuck, 10 very noisy and 5 % of all
+// samples lost (host_sim/scenarios/ia_faults.toml). The dead and stuck sensors are left
+// out of the map, and the map of the others keeps the bar of the fault-free run.
+TEST(PaperScenarios, IaWithSensorFaultsExcludesThemAndKeepsTheOthersWithinPointFifteen) {
+  double sum = 0.0;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const Outcome o = run("ia_faults", 8000, seed);
+    const double e = procrustes_at(o, 8000);
+    std::printf("ia_faults seed %llu: procrustes %.4f at 8000 steps over the sensors in the map\n",
+                static_cast<unsigned long long>(seed), e);
+    sum += e;
+    EXPECT_EQ(o.excluded, (std::uint64_t{1} << 3) | (std::uint64_t{1} << 7)) << "seed " << seed;
+    EXPECT_GT(o.counters.skipped_flat, 0U);
   }
   EXPECT_LE(sum / 3.0, 0.15);
 }

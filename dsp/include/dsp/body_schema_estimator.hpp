@@ -110,6 +110,13 @@ class BodySchemaEstimator {
   [[nodiscard]] std::span<const float> positions() const { return mds_.positions(); }
   [[nodiscard]] std::span<const std::uint8_t> labels() const { return clustering_.labels(); }
   [[nodiscard]] std::size_t cluster_count() const { return clustering_.cluster_count(); }
+  /// Bit k set: sensor k was left out of the last map (flat, or linked to no other
+  /// sensor; see healthy_sensors() in the source); its position is 0.
+  [[nodiscard]] std::uint64_t excluded_sensors() const {
+    const std::uint64_t all =
+        config_.sensor_count >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << config_.sensor_count) - 1U;
+    return ~mds_.included_mask() & all;
+  }
   /// Cluster splits and merges so far, and the latest config().event_capacity of them
   /// (Clustering::event_ring; each stamped with the sample count at detection).
   [[nodiscard]] std::uint64_t morphology_event_count() const { return clustering_.event_count(); }
@@ -136,6 +143,7 @@ class BodySchemaEstimator {
   void evaluate_slice(std::size_t phase);
   bool init_extensions(const EstimatorConfig& config, Arena& carver);
   void round_step(std::size_t phase);
+  [[nodiscard]] std::uint64_t healthy_sensors() const;
   void finish_round();
   void cluster();
 

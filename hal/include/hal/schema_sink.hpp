@@ -36,6 +36,7 @@ struct SchemaSnapshot {
   std::uint64_t morphology_event_count = 0;
   std::span<const dsp::MorphologyEvent> morphology_events;
   float epsilon = 0.0f;                 ///< the clustering threshold of the last update
+  std::uint64_t excluded_sensors = 0;   ///< bit k: sensor k left out of the map (a fault)
   SchemaCounters counters;
 };
 

@@ -172,6 +172,19 @@ struct PairParameters {
   std::vector<CouplingPhase> phases{{0, Coupling::rigid}};
 };
 
+/// Sensor faults to inject (beyond the paper; the robustness tests). [faults] table.
+struct FaultParameters {
+  std::vector<std::uint16_t> dead;    ///< read ambient_codes, no noise: a dead photodiode
+  std::vector<std::uint16_t> stuck;   ///< read stuck_code whatever the light
+  double stuck_code = 3000.0;
+  std::vector<std::uint16_t> noisy;   ///< extra Gaussian noise of noisy_sigma_codes
+  double noisy_sigma_codes = 800.0;
+  double sample_loss = 0.0;           ///< probability that a sensor's sample is missing
+  [[nodiscard]] bool any() const {
+    return !dead.empty() || !stuck.empty() || !noisy.empty() || sample_loss > 0.0;
+  }
+};
+
 struct Scenario {
   std::string name = "custom";
   std::string description;
@@ -190,6 +203,7 @@ struct Scenario {
   PairParameters pair;
   MotionParameters motion;
   std::vector<BoxObstacle> obstacles;
+  FaultParameters faults;
 
   /// Sensors in a frame: Khepera sensors, twice that for a pair, or the head's.
   [[nodiscard]] std::uint16_t sensor_count() const;
