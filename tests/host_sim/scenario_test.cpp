@@ -161,6 +161,31 @@ TEST(MalformedScenario, OutOfRangeNamesTheKeyAndTheRange) {
   EXPECT_EQ(rate.key(), "method.learning_rate");
 }
 
+TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
+  const Scenario f = load_scenario("ia_faults");
+  EXPECT_EQ(f.faults.dead, std::vector<std::uint16_t>{3});
+  EXPECT_EQ(f.faults.stuck, std::vector<std::uint16_t>{7});
+  EXPECT_EQ(f.faults.noisy, std::vector<std::uint16_t>{10});
+  EXPECT_DOUBLE_EQ(f.faults.sample_loss, 0.05);
+  EXPECT_FALSE(load_scenario("ia_avoid").faults.any());
+  EXPECT_EQ(load_scenario("ia_avoid").method.variant, MethodVariant::robust);  // the default
+  const Scenario paper =
+      parse_scenario(replaced(read_text("ia_rotate"), "[method]", "[method]\nvariant = \"paper\""), "p.toml");
+  EXPECT_EQ(paper.method.variant, MethodVariant::paper);
+}
+
+TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
+  const ScenarioError e = error_of(replaced(read_text("ia_faults"), "dead = [3]", "dead = [12]"));
+  EXPECT_EQ(e.key(), "faults");
+  EXPECT_NE(e.problem().find("sensor 12 does not exist"), std::string::npos) << e.what();
+  const ScenarioError loss = error_of(replaced(read_text("ia_faults"), "sample_loss = 0.05", "sample_loss = 1.5"));
+  EXPECT_EQ(loss.key(), "faults.sample_loss");
+  const ScenarioError variant =
+      error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nvariant = \"fancy\""));
+  EXPECT_EQ(variant.key(), "method.variant");
+  EXPECT_NE(variant.problem().find("\"robust\", \"paper\""), std::string::npos) << variant.what();
+}
+
 TEST(MalformedScenario, MissingKeyIsNamed) {
   const ScenarioError e = error_of(replaced(read_text("ia_rotate"), "max_lag = 90", ""));
   EXPECT_EQ(e.key(), "method.max_lag");

@@ -519,5 +519,30 @@ TEST(SimulatedSource, ReadDoesNotAllocate) {
   }
 }
 
+TEST(SimulatedSource, FaultsAreInjectedAsConfigured) {
+  Scenario sc = load_scenario("ia_faults");
+  sc.steps = 4000;
+  SimulatedSource sim(sc, 1);
+  Scenario clean_sc = load_scenario("ia_avoid");
+  clean_sc.steps = 4000;
+  SimulatedSource clean(clean_sc, 1);
+  hal::SampleFrame f, g;
+  std::uint64_t missing = 0, differs = 0;
+  for (int s = 0; s < 4000; ++s) {
+    ASSERT_EQ(sim.read(f), hal::ReadStatus::ok);
+    ASSERT_EQ(clean.read(g), hal::ReadStatus::ok);
+    EXPECT_EQ(f.codes[3], static_cast<std::uint16_t>(std::lround(sc.light.ambient_codes)));
+    EXPECT_EQ(f.codes[7], 3000);
+    differs += f.codes[10] != g.codes[10] ? 1U : 0U;
+    // Faults draw from their own stream: a healthy sensor reads what it reads without them.
+    EXPECT_EQ(f.codes[0], g.codes[0]);
+    missing += static_cast<std::uint64_t>(__builtin_popcountll(f.missing));
+  }
+  EXPECT_GT(differs, 3500U);  // 800 codes of noise on sensor 10
+  const double rate = static_cast<double>(missing) / (4000.0 * 12.0);
+  EXPECT_NEAR(rate, 0.05, 0.005);
+  EXPECT_EQ(sim.stats().samples_missing, missing);
+}
+
 }  // namespace
 }  // namespace bodyschema::host_sim
