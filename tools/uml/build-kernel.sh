@@ -75,6 +75,8 @@ fi
 [[ -x "$kernel" ]] && report_cached
 
 start=$(date +%s)
+# (what a build killed before its cleanup left: 1.3 GB each; the lock says none runs)
+rm -rf "$cache/build-$name."* "$dir.tmp"
 build="$(mktemp -d "$cache/build-$name.XXXXXX")"
 log="$cache/$name.build.log"
 trap 'rm -rf "$build"' EXIT
