@@ -75,12 +75,22 @@ fi
 [[ -x "$kernel" ]] && report_cached
 
 start=$(date +%s)
+# Built in RAM (/dev/shm) when it has room: unpacking, and above all deleting, the
+# 70,000 files of the source tree took minutes on this machine's disk. 3 GiB is ample
+# (1.3 GB of source, 0.2 GB of objects).
+root="${BODYSCHEMA_KERNEL_BUILD_ROOT:-}"
+if [[ -z "$root" ]]; then
+  root="$cache"
+  if [[ -d /dev/shm && -w /dev/shm ]] && (( $(df -Pk /dev/shm | awk 'NR == 2 {print $4}') > 3 * 1024 * 1024 )); then
+    root=/dev/shm
+  fi
+fi
 # (what a build killed before its cleanup left: 1.3 GB each; the lock says none runs)
-rm -rf "$cache/build-$name."* "$dir.tmp"
-build="$(mktemp -d "$cache/build-$name.XXXXXX")"
+rm -rf "$root/bodyschema-build-$name."* "$cache/bodyschema-build-$name."* "$dir.tmp"
+build="$(mktemp -d "$root/bodyschema-build-$name.XXXXXX")"
 log="$cache/$name.build.log"
 trap 'rm -rf "$build"' EXIT
-say "building $name with $jobs jobs (log: $log)"
+say "building $name with $jobs jobs in $build (log: $log)"
 
 # (no documentation, bar the Kconfig file the menu sources: a fifth of the files)
 excludes=(--exclude="$pkg/Documentation/[!K]*")
@@ -122,5 +132,6 @@ echo "built in ${secs}s with $jobs jobs on $(date -u +%Y-%m-%dT%H:%MZ), $pkg $ve
 mv "$log" "$dir.tmp/build.log"
 rm -rf "$dir"
 mv "$dir.tmp" "$dir"
-say "built $kernel in ${secs}s ($jobs jobs)"
+exec 9>&-  # (a caller waiting for this build may go on while the tree is deleted)
+say "built $kernel in ${secs}s ($jobs jobs, in $root)"
 echo "$kernel"
