@@ -5,6 +5,85 @@
 
 namespace bodyschema::dsp {
 
+namespace {
+
+// Where the round work goes (see round_step): the phase of each eigenvector (strictly
+// increasing) and of the clustering, in the first K - 1 samples of the next round, so
+// that the heaviest sample is as light as possible. The cost model counts Cortex-M4
+// instructions (calibrated at I-a, docs/FIRMWARE.md): a pair's catch-up and curve,
+// building a partner window (one slid from the slice before costs little), B, each
+// eigenvector, the clustering. Ties go to the earliest phases. 4 bits a phase: K <= 16;
+// beyond that (or when K < dims + 2) the work keeps its fixed places.
+constexpr std::size_t kPlanMaxEvery = 16;
+
+std::uint16_t fixed_plan(std::size_t dims) {
+  std::uint16_t plan = 0;
+  for (std::size_t v = 0; v <= dims; ++v) plan = static_cast<std::uint16_t>(std::size_t{plan} | v << (4 * v));
+  return plan;  // eigenvector v at phase v, clustering at phase dims
+}
+
+std::uint16_t plan_round(const EstimatorConfig& c) {
+  const std::size_t k = c.every;
+  const std::size_t dims = c.dims;
+  if (k > kPlanMaxEvery || k < dims + 2) return fixed_plan(dims);
+  const std::size_t n = c.sensor_count;
+  const std::size_t pairs = pair_count(n);
+  const std::size_t lags = lag_count(c.max_lag);
+  const std::size_t pair_cost = lags * (11 * k / 8 + 13) + 1000;
+  const std::size_t build_cost = lags * 12 + (std::size_t{c.window} + 2 * std::size_t{c.max_lag} + k) * 3 + 1000;
+  const std::size_t slide_cost = 300;
+  std::size_t load[kPlanMaxEvery] = {};
+  std::size_t previous_j = 0;  // partner at the end of the slice before (0: none)
+  for (std::size_t p = 0; p < k; ++p) {
+    const std::size_t begin = p * pairs / k;
+    const std::size_t end = (p + 1) * pairs / k;
+    std::size_t j = 1;
+    for (std::size_t q = begin; q < end; ++q) {
+      while (pair_index(0, j + 1) <= q) ++j;
+      const bool new_run = q == begin || pair_index(0, j) == q;
+      if (new_run) load[p] += (q == begin && j == previous_j) ? slide_cost : build_cost;
+      load[p] += pair_cost;
+    }
+    previous_j = begin < end ? j : previous_j;
+  }
+  load[k - 1] += 18 * n * n;  // double centring
+  std::size_t vector_cost[kMaxDims] = {};
+  for (std::size_t v = 0; v < dims; ++v) {
+    vector_cost[v] = std::size_t{c.mds_iterations} * n * (11 * n + 22 * v) + 200;
+  }
+  const std::size_t cluster_cost = 75 * n * n;
+  // Every increasing placement of the eigenvectors in [0, K - 2], and the clustering.
+  std::size_t best = ~std::size_t{0};
+  std::uint16_t best_plan = fixed_plan(dims);
+  std::size_t at[kMaxDims] = {};
+  for (std::size_t v = 0; v < dims; ++v) at[v] = v;
+  for (;;) {
+    for (std::size_t cp = 0; cp + 1 < k; ++cp) {
+      std::size_t worst = load[k - 1];
+      for (std::size_t p = 0; p + 1 < k; ++p) {
+        std::size_t l = load[p] + (p == cp ? cluster_cost : 0);
+        for (std::size_t v = 0; v < dims; ++v) l += at[v] == p ? vector_cost[v] : 0;
+        worst = l > worst ? l : worst;
+      }
+      if (worst < best) {
+        best = worst;
+        std::uint16_t plan = static_cast<std::uint16_t>(cp << (4 * dims));
+        for (std::size_t v = 0; v < dims; ++v) plan = static_cast<std::uint16_t>(std::size_t{plan} | at[v] << (4 * v));
+        best_plan = plan;
+      }
+    }
+    // Next combination of dims phases out of K - 1, in lexicographic order.
+    std::size_t v = dims;
+    while (v > 0 && at[v - 1] == k - 2 - (dims - v)) --v;
+    if (v == 0) break;
+    ++at[v - 1];
+    for (std::size_t u = v; u < dims; ++u) at[u] = at[u - 1] + 1;
+  }
+  return best_plan;
+}
+
+}  // namespace
+
 Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::byte> arena) {
   initialised_ = false;
   const Status status = validate(config);
@@ -33,6 +112,7 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
   counters_ = EstimatorCounters{};
   pairs_ = pair_count(n);
   mds_pending_ = false;
+  round_plan_ = plan_round(config);
   initialised_ = true;
   return Status::ok;
 }
@@ -131,9 +211,10 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
 void BodySchemaEstimator::round_step(std::size_t phase) {
   // At the end of a round (phase K - 1) MDS takes F-hat as it is. When K leaves room
   // the work is spread so that no sample pays all of it (the sampling deadline): phase
-  // K - 1 builds B, phases 0 .. dims - 1 of the next round iterate one eigenvector each
-  // (the last publishes the positions, identical to doing it at once), and phase dims
-  // clusters R-hat. With K < dims + 2 it is all done at K - 1.
+  // K - 1 builds B, and in the next round's first K - 1 samples one eigenvector each at
+  // the phases round_plan_ gives (increasing; the last publishes the positions, identical
+  // to doing it at once) and the clustering of R-hat at its phase: the lightest slices
+  // (plan_round). With K < dims + 2 it is all done at K - 1.
   const std::size_t k = config_.every;
   const std::size_t dims = config_.dims;
   const bool spread = k >= dims + 2;
@@ -149,13 +230,18 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
     return;
   }
   if (!spread || !mds_pending_) return;
-  if (phase < dims) {
-    mds_.update_vector(phase, config_.mds_iterations);
-    if (phase + 1 == dims) finish_round();
-  } else if (phase == dims) {
-    cluster();
-    mds_pending_ = false;
+  const auto phase_of = [this](std::size_t task) {
+    return static_cast<std::size_t>((round_plan_ >> (4 * task)) & 0xFU);
+  };
+  for (std::size_t v = 0; v < dims; ++v) {
+    if (phase_of(v) == phase) {
+      mds_.update_vector(v, config_.mds_iterations);
+      if (v + 1 == dims) finish_round();
+    }
   }
+  if (phase_of(dims) == phase) cluster();
+  const std::size_t last = phase_of(dims - 1) > phase_of(dims) ? phase_of(dims - 1) : phase_of(dims);
+  if (phase == last) mds_pending_ = false;
 }
 
 std::uint64_t BodySchemaEstimator::healthy_sensors() const {

@@ -268,7 +268,10 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
       }
     }
   };
-  const auto enter = [&](std::int32_t top) {  // true when lags with this top half count
+  // True when lags with this top half count. A negative top means every lag it covers is
+  // negative (or -0): those matter only if all are, and that case is decided afresh
+  // below, so they are not compared here.
+  const auto enter = [&](std::int32_t top) {
     if (top < run16) {
       return false;
     }
@@ -276,7 +279,7 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
       run16 = top;
       best_key = INT32_MIN;
     }
-    return true;
+    return top >= 0;
   };
   const std::size_t blocks = lags / 8;
   for (std::size_t b0 = 0; b0 < blocks; b0 += kArmChunkBlocks) {
@@ -311,13 +314,32 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
   }
   if (run16 < 0) {
     // Every R is negative (or -0): the largest is the smallest magnitude, i.e. the
-    // smallest bit pattern as unsigned, and equal values have equal patterns.
-    std::uint32_t least = ~0U;
-    for (std::size_t l = 0; l < lags; ++l) {
-      const auto bits = std::bit_cast<std::uint32_t>(r[l]);
-      if (bits < least || (bits == least && distance(l) < distance(best_l))) {
-        least = bits;
-        best_l = l;
+    // smallest bit pattern as unsigned, and equal values have equal patterns. The least
+    // pattern first (a plain minimum, 4 lags a step), then the lag nearest the centre
+    // that has it, the lower one first (lags is odd: 2T + 1).
+    const auto bits = [r](std::size_t at) { return std::bit_cast<std::uint32_t>(r[at]); };
+    std::uint32_t least[4] = {~0U, ~0U, ~0U, ~0U};
+    std::size_t l = 0;
+    for (; l + 4 <= lags; l += 4) {
+#pragma GCC unroll 4
+      for (std::size_t k = 0; k < 4; ++k) {
+        least[k] = bits(l + k) < least[k] ? bits(l + k) : least[k];
+      }
+    }
+    for (; l < lags; ++l) {
+      least[0] = bits(l) < least[0] ? bits(l) : least[0];
+    }
+    const std::uint32_t a = least[0] < least[1] ? least[0] : least[1];
+    const std::uint32_t b = least[2] < least[3] ? least[2] : least[3];
+    const std::uint32_t m = a < b ? a : b;
+    for (std::size_t delta = 0; delta <= centre; ++delta) {
+      if (bits(centre - delta) == m) {
+        best_l = centre - delta;
+        break;
+      }
+      if (bits(centre + delta) == m) {
+        best_l = centre + delta;
+        break;
       }
     }
   } else if (run16 == 0) {

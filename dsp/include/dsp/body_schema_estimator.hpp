@@ -161,6 +161,10 @@ class BodySchemaEstimator {
   std::size_t pairs_ = 0;
   bool initialised_ = false;
   bool mds_pending_ = false;  // B built at the end of a round, vectors still to iterate
+  // The phases of the round work (round_step), 4 bits each: eigenvector 0 .. dims - 1,
+  // then the clustering. Chosen once at init (plan_round) so that it lands on the
+  // lightest slices; fits the padding after the flags.
+  std::uint16_t round_plan_ = 0;
 };
 
 /// An estimator that owns its memory, sized at compile time for one configuration;
