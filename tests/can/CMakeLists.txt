@@ -103,7 +103,7 @@ if(NOT BODYSCHEMA_SANITIZE)
         COMMAND ${BODYSCHEMA_CLANGXX} -std=c++20 -O1 -g -fno-omit-frame-pointer
                 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
                 -I${PROJECT_SOURCE_DIR}/hal/include -I${PROJECT_SOURCE_DIR}/hal/can_protocol/include
-                -I${PROJECT_SOURCE_DIR}/hal/candump/include
+                -I${PROJECT_SOURCE_DIR}/hal/candump/include -I${PROJECT_SOURCE_DIR}/dsp/include
                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${target}_fuzz.cpp ${FUZZ_SOURCES} -o ${FUZZ_DIR}/${target}_fuzz
         DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${target}_fuzz.cpp ${FUZZ_SOURCES}
         COMMENT "libFuzzer target ${target}_fuzz (clang)" VERBATIM)
