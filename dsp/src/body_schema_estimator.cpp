@@ -258,7 +258,7 @@ std::uint64_t BodySchemaEstimator::healthy_sensors() const {
   std::uint64_t healthy = 0;
   std::size_t count = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    bool ok = covariance_.reference_window(k).spread > 0;
+    bool ok = covariance_.reference_spread(k) > 0;
     if (ok && judge_isolation) {
       bool linked = false;
       for (std::size_t j = 0; j < n && !linked; ++j) {

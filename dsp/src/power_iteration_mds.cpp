@@ -34,22 +34,36 @@ bool PowerIterationMds::init(std::size_t sensors, std::size_t dims, Arena& arena
 void PowerIterationMds::double_centre(std::span<const float> distances) {
   // Over the included sensors only: excluded rows and columns of B are 0, so their
   // components of every eigenvector stay 0 and they do not move the others' centre.
-  std::size_t count = 0;
-  for (std::size_t i = 0; i < n_; ++i) count += included(i) ? 1U : 0U;
+  // (The common case, everyone included, skips the per-element tests.)
+  const std::uint64_t all = n_ >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n_) - 1U;
+  const bool everyone = (included_ & all) == all;
+  std::size_t count = n_;
+  if (!everyone) {
+    count = 0;
+    for (std::size_t i = 0; i < n_; ++i) count += included(i) ? 1U : 0U;
+  }
   const float inv_n = count != 0 ? 1.0f / static_cast<float>(count) : 0.0f;
   float* row_mean = work_.data();
   float grand = 0.0f;
   for (std::size_t i = 0; i < n_; ++i) {
     float s = 0.0f;
     for (std::size_t j = 0; j < n_; ++j) {
-      const float d = included(j) ? distances[i * n_ + j] : 0.0f;
+      const float d = everyone || included(j) ? distances[i * n_ + j] : 0.0f;
       b_[i * n_ + j] = d * d;
       s += d * d;
     }
-    row_mean[i] = included(i) ? s * inv_n : 0.0f;
+    row_mean[i] = everyone || included(i) ? s * inv_n : 0.0f;
     grand += row_mean[i];
   }
   grand *= inv_n;
+  if (everyone) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      for (std::size_t j = 0; j < n_; ++j) {
+        b_[i * n_ + j] = -0.5f * (((b_[i * n_ + j] - row_mean[i]) - row_mean[j]) + grand);
+      }
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n_; ++i) {
     for (std::size_t j = 0; j < n_; ++j) {
       b_[i * n_ + j] = included(i) && included(j)

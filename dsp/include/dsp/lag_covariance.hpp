@@ -222,6 +222,11 @@ class LagCovariance {
 
   /// Window of sensor i ending at the reference instant.
   [[nodiscard]] WindowStats reference_window(std::size_t i) const;
+  /// Its spread alone, w sum x^2 - (sum x)^2 (0: flat), without the inverse. O(1).
+  [[nodiscard]] std::int64_t reference_spread(std::size_t i) const {
+    return static_cast<std::int64_t>(window_) * reference_sq_sum_[i] -
+           std::int64_t{reference_sum_[i]} * reference_sum_[i];
+  }
 
   /// Lag sums of pair (i, j), index l = d + T; current after catch_up(i, j).
   [[nodiscard]] std::span<const std::int32_t> pair_sums(std::size_t i, std::size_t j) const {
