@@ -231,7 +231,7 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
   }
   if (!spread || !mds_pending_) return;
   const auto phase_of = [this](std::size_t task) {
-    return static_cast<std::size_t>((round_plan_ >> (4 * task)) & 0xFU);
+    return static_cast<std::size_t>((static_cast<unsigned>(round_plan_) >> (4U * task)) & 0xFU);
   };
   for (std::size_t v = 0; v < dims; ++v) {
     if (phase_of(v) == phase) {
