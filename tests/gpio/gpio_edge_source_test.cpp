@@ -229,6 +229,25 @@ TEST(GpioEdgeSource, TheGridCanBePhasedOnTheFirstEdge) {
   EXPECT_EQ(column(rows, 0), (std::vector<std::uint16_t>{0, 0, 0, 0, 0, 4095, 4095}));
 }
 
+TEST(GpioEdgeSource, ALeadInLongerThanTheBacklogIsNotAGap) {
+  // The lead-in instants are behind the clock on purpose when the grid starts at the
+  // first edge; they are delivered as samples, not counted as a backlog gap.
+  Rig r;
+  GpioConfig c = edges_config(1, 1000, 500);
+  c.start_on_first_edge = true;
+  c.max_backlog_samples = 4;
+  c.lead_in_samples = 10;
+  ASSERT_TRUE(r.open(c));
+  const std::int64_t T = r.clock.now;
+  r.chip.script(T + 2350000, T + 2300000, 0, 1);
+  const auto rows = r.read(12);
+  EXPECT_EQ(r.source.stats().gaps, 0U) << r.source.last_error();
+  EXPECT_EQ(r.source.stats().samples_missing, 0U);
+  std::vector<std::uint16_t> want(12, 0);
+  for (std::size_t k = 10; k < 12; ++k) want[k] = 4095;
+  EXPECT_EQ(column(rows, 0), want);
+}
+
 TEST(GpioEdgeSource, ANoSuchChipMessageSaysHowToListChips) {
   Rig r;
   GpioConfig c = edges_config(2);

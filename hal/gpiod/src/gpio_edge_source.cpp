@@ -138,7 +138,10 @@ bool GpioEdgeSource::drain(std::int64_t timeout_ns) {
 void GpioEdgeSource::emit(SampleFrame& out, std::int64_t now_ns) {
   const std::int64_t safe = now_ns - margin_ns_ - t0_ns_;
   const std::uint64_t newest_safe = safe > 0 ? static_cast<std::uint64_t>(safe / period_ns_) : 0;
-  if (newest_safe > next_instant_ + config_.max_backlog_samples && newest_safe > missing_until_) {
+  // The lead-in instants before the first edge are behind on purpose, not a backlog.
+  const std::uint64_t allowed =
+      config_.max_backlog_samples + (next_instant_ < config_.lead_in_samples ? config_.lead_in_samples : 0U);
+  if (newest_safe > next_instant_ + allowed && newest_safe > missing_until_) {
     ++stats_.gaps;
     std::snprintf(error_, sizeof error_,
                   "GPIO edge source: the reader fell %llu sample periods behind (more than max_backlog_samples = "
