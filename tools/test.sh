@@ -12,6 +12,18 @@ jobs=$(nproc 2>/dev/null || echo 2)
 # are listed here, not run (run them with: ctest --preset host-release -L known_gap).
 echo "test.sh: not run (label known_gap, see docs/REPRODUCTION.md): paper_scenarios_ib (I-b accuracy bar), paper_scenarios_ii_bar (Experiment II partition within 8,000 / 2,000 steps on every seed), gpio_uml.spi_adc_exact_codes (every SPI code exact through the polled ADC model in user-mode Linux, docs/UML_KERNEL.md)"
 exclude=(-LE known_gap)
+# The GPIO tests (label gpio) boot a user-mode Linux kernel with the gpio-sim driver,
+# built from Debian's kernel sources once per machine and config, then cached
+# (tools/uml/build-kernel.sh; a few minutes on 2 cores). It is built in the background,
+# at low priority, while the sanitizer stage runs, and waited for before the release
+# tests. With a label subset the test gpio_uml_kernel builds it when a gpio test needs it.
+kernel_pid=""
+if [[ $# -eq 0 ]]; then
+  mkdir -p build
+  kernel_start=$(date +%s)
+  nice -n 10 tools/uml/build-kernel.sh >build/uml-kernel.log 2>&1 &
+  kernel_pid=$!
+fi
 # 1. Every test under AddressSanitizer + UndefinedBehaviorSanitizer.
 cmake --preset host-debug >/dev/null
 cmake --build --preset host-debug -j "$jobs"
@@ -20,17 +32,17 @@ ctest --preset host-debug "${exclude[@]}" "$@"
 #    benchmark smoke run.
 cmake --preset host-release >/dev/null
 cmake --build --preset host-release -j "$jobs"
-#    The GPIO tests (label gpio) boot a user-mode Linux kernel with the gpio-sim driver,
-#    built from Debian's kernel sources once per machine and config, then cached
-#    (tools/uml/build-kernel.sh; a few minutes on 2 cores). With a label subset the
-#    test gpio_uml_kernel builds it when one of the gpio tests needs it.
-if [[ $# -eq 0 ]]; then
-  kernel_start=$(date +%s)
+if [[ -n "$kernel_pid" ]]; then
   # (77: it cannot be built here and says why; the gpio tests then skip, except in CI)
   kernel_rc=0
-  tools/uml/build-kernel.sh >/dev/null || kernel_rc=$?
-  [[ $kernel_rc -eq 0 || $kernel_rc -eq 77 ]] || exit "$kernel_rc"
-  [[ $kernel_rc -eq 0 ]] && echo "test.sh: GPIO test kernel ready in $(( $(date +%s) - kernel_start ))s"
+  wait "$kernel_pid" || kernel_rc=$?
+  if [[ $kernel_rc -ne 0 && $kernel_rc -ne 77 ]]; then
+    echo "test.sh: building the GPIO test kernel failed (exit $kernel_rc); its log:" >&2
+    tail -30 build/uml-kernel.log >&2
+    exit "$kernel_rc"
+  fi
+  [[ $kernel_rc -eq 77 ]] && tail -3 build/uml-kernel.log
+  [[ $kernel_rc -eq 0 ]] && echo "test.sh: GPIO test kernel ready $(( $(date +%s) - kernel_start ))s after it was started (in the background)"
 fi
 ctest --preset host-release "${exclude[@]}" "$@"
 # 3. Cortex-M4: both boards build, the QEMU image tests (label target) pass, and the

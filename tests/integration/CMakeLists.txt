@@ -4,7 +4,14 @@ target_link_libraries(paper_scenarios_test PRIVATE GTest::gtest GTest::gtest_mai
 target_include_directories(paper_scenarios_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 bodyschema_warnings(paper_scenarios_test)
 
-add_test(NAME paper_scenarios COMMAND paper_scenarios_test --gtest_filter=-*Ib*:*EveryRun*)
+# The two-robot runs (150,000 steps each, twice) check results, not memory safety, and
+# take a minute under the sanitizers: they run in the optimised build only; the
+# sanitizer build runs the I-a scenarios through the same code.
+if(BODYSCHEMA_SANITIZE)
+  add_test(NAME paper_scenarios COMMAND paper_scenarios_test --gtest_filter=-*Ib*:*EveryRun*:*Ii*)
+else()
+  add_test(NAME paper_scenarios COMMAND paper_scenarios_test --gtest_filter=-*Ib*:*EveryRun*)
+endif()
 set_tests_properties(paper_scenarios PROPERTIES LABELS "integration" TIMEOUT 900)
 
 # Known gap, kept visible: the literal method does not reach the I-b acceptance bar
