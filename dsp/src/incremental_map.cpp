@@ -23,15 +23,7 @@ bool IncrementalMap::init(std::size_t sensors, float learning_rate, float initia
 }
 
 void IncrementalMap::update(std::size_t i, std::size_t j, std::int16_t tdoa, float similarity) {
-  const float magnitude = static_cast<float>(tdoa < 0 ? -tdoa : tdoa);
-  const float f = keep_ * distance_[i * n_ + j] + rate_ * magnitude;
-  const float r = keep_ * similarity_[i * n_ + j] + rate_ * similarity;
-  distance_[i * n_ + j] = f;
-  distance_[j * n_ + i] = f;
-  similarity_[i * n_ + j] = r;
-  similarity_[j * n_ + i] = r;
-  last_tdoa_[i * n_ + j] = tdoa;
-  last_tdoa_[j * n_ + i] = static_cast<std::int16_t>(-tdoa);
+  update_replacing_similarity(i, j, tdoa, keep_ * similarity_[i * n_ + j] + rate_ * similarity);
 }
 
 void IncrementalMap::update_replacing_similarity(std::size_t i, std::size_t j,

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "app/application.hpp"
+#include "app/schema_csv_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/can_protocol/can_map_file.hpp"
 #include "hal/can_protocol/schema_codec.hpp"
@@ -51,34 +52,7 @@ std::uint64_t now_ms() {
   return static_cast<std::uint64_t>(ts.tv_sec) * 1000U + static_cast<std::uint64_t>(ts.tv_nsec) / 1000000U;
 }
 
-/// Writes each publication as CSV rows of the values on the wire.
-class SchemaCsvSink final : public hal::SchemaSink {
- public:
-  explicit SchemaCsvSink(std::FILE* f) : f_(f) {
-    std::fputs("publication,samples,sensor,x,y,z,label,clusters,evaluations,mds_updates\n", f_);
-  }
-  hal::PublishStatus publish(const hal::SchemaSnapshot& s) override {
-    const bool ready = s.counters.mds_updates > 0 && s.positions.size() >= std::size_t{s.sensor_count} * s.dims;
-    for (std::size_t i = 0; i < s.sensor_count; ++i) {
-      std::int16_t v[3] = {hal::can::kPositionNone, hal::can::kPositionNone, hal::can::kPositionNone};
-      for (std::size_t d = 0; d < 3 && ready; ++d) {
-        v[d] = d < s.dims ? hal::can::position_to_fixed(s.positions[i * s.dims + d]) : std::int16_t{0};
-      }
-      std::fprintf(f_, "%llu,%llu,%zu,%d,%d,%d,%u,%u,%llu,%llu\n", static_cast<unsigned long long>(publication_),
-                   static_cast<unsigned long long>(s.counters.samples), i, v[0], v[1], v[2],
-                   i < s.labels.size() ? unsigned{s.labels[i]} : 255U, unsigned{s.cluster_count},
-                   static_cast<unsigned long long>(s.counters.evaluations),
-                   static_cast<unsigned long long>(s.counters.mds_updates));
-    }
-    ++publication_;
-    return hal::PublishStatus::ok;
-  }
-  [[nodiscard]] const char* last_error() const override { return ""; }
-
- private:
-  std::FILE* f_;
-  unsigned long long publication_ = 0;
-};
+using firmware::SchemaCsvSink;  // app/schema_csv_sink.hpp: the same CSV as bodyschema-gpio
 
 /// The CAN sink first: when it is busy, nobody publishes, so every sink sees the same
 /// publications.

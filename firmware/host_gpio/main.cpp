@@ -36,6 +36,7 @@
 #include "hal/gpiod/gpio_spi_adc_source.hpp"
 #include "hal/gpiod/libgpiod_chip_port.hpp"
 #include "hal/replay/csv_replay_source.hpp"
+#include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
 #include "recording_source.hpp"
 
@@ -101,13 +102,7 @@ int main(int argc, char** argv) {
     // The method's parameters: a scenario's, then the options.
     dsp::EstimatorConfig config;
     if (!params.empty()) {
-      const host_sim::MethodParameters m = host_sim::load_scenario(params).method;
-      config.window = m.window;
-      config.max_lag = m.max_lag;
-      config.every = m.every;
-      config.learning_rate = static_cast<float>(m.learning_rate);
-      config.epsilon = static_cast<float>(m.epsilon);
-      config.dims = m.dims;
+      config = host_sim::estimator_config(host_sim::load_scenario(params).method, config.sensor_count);
     }
     if (window) config.window = *window;
     if (max_lag) config.max_lag = *max_lag;
