@@ -26,7 +26,7 @@ struct MorphologyEvent {
   std::uint64_t sequence = 0;  ///< 1, 2, ... over the estimator's life
   std::uint64_t sample = 0;    ///< samples pushed when it was detected (set by the caller)
   std::uint64_t members = 0;   ///< bit k: sensor k; split: the cluster before; merge: after
-  std::uint8_t label = 0;      ///< split: the label the largest part kept; merge: the new label
+  std::uint8_t label = 0;      ///< split: the label the largest part kept; merge: the merged cluster's label
   std::uint8_t parts = 0;      ///< split: parts it fell into; merge: clusters that joined
   Kind kind = Kind::split;
 };
