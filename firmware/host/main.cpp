@@ -41,6 +41,7 @@
 #include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
 #include "host_sim/simulated_source.hpp"
+#include "host_arena.hpp"
 #include "recording_source.hpp"
 #include "report_sink.hpp"
 #include "truth_csv.hpp"
@@ -91,17 +92,12 @@ struct MethodOverrides {
 class HostEstimator {
  public:
   explicit HostEstimator(const dsp::EstimatorConfig& c)
-      : storage_(dsp::BodySchemaEstimator::required_bytes(c) + dsp::kArenaAlignment) {
-    void* p = storage_.data();
-    std::size_t space = storage_.size();
-    std::align(dsp::kArenaAlignment, dsp::BodySchemaEstimator::required_bytes(c), p, space);
-    status_ = estimator_.init(c, {static_cast<std::byte*>(p), dsp::BodySchemaEstimator::required_bytes(c)});
-  }
+      : status_(estimator_.init(c, arena_.span(dsp::BodySchemaEstimator::required_bytes(c)))) {}
   dsp::Status status() const { return status_; }
   dsp::BodySchemaEstimator& get() { return estimator_; }
 
  private:
-  std::vector<std::byte> storage_;
+  firmware::HostArena arena_;
   dsp::BodySchemaEstimator estimator_;
   dsp::Status status_;
 };

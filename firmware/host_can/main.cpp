@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "app/application.hpp"
+#include "host_arena.hpp"
 #include "app/schema_csv_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/can_protocol/can_map_file.hpp"
@@ -74,17 +75,6 @@ class TeeSink final : public hal::SchemaSink {
  private:
   std::vector<hal::SchemaSink*> sinks_;
   const char* error_ = "";
-};
-
-struct Arena {
-  std::vector<std::byte> storage;
-  std::span<std::byte> span(std::size_t bytes) {
-    storage.assign(bytes + dsp::kArenaAlignment, std::byte{0});
-    void* p = storage.data();
-    std::size_t space = storage.size();
-    std::align(dsp::kArenaAlignment, bytes, p, space);
-    return {static_cast<std::byte*>(p), bytes};
-  }
 };
 
 }  // namespace
@@ -248,7 +238,7 @@ int main(int argc, char** argv) {
       std::cerr << "bodyschema-can: estimator configuration: " << dsp::to_string(st) << "\n";
       return 2;
     }
-    Arena arena;
+    firmware::HostArena arena;
     dsp::BodySchemaEstimator estimator;
     if (const dsp::Status st = estimator.init(config, arena.span(dsp::BodySchemaEstimator::required_bytes(config)));
         st != dsp::Status::ok) {

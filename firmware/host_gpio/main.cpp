@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "app/application.hpp"
+#include "host_arena.hpp"
 #include "app/schema_csv_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/gpiod/gpio_config.hpp"
@@ -51,17 +52,6 @@ class NullSink final : public hal::SchemaSink {
  public:
   hal::PublishStatus publish(const hal::SchemaSnapshot&) override { return hal::PublishStatus::ok; }
   [[nodiscard]] const char* last_error() const override { return ""; }
-};
-
-struct Arena {
-  std::vector<std::byte> storage;
-  std::span<std::byte> span(std::size_t bytes) {
-    storage.assign(bytes + dsp::kArenaAlignment, std::byte{0});
-    void* p = storage.data();
-    std::size_t space = storage.size();
-    std::align(dsp::kArenaAlignment, bytes, p, space);
-    return {static_cast<std::byte*>(p), bytes};
-  }
 };
 
 }  // namespace
@@ -181,7 +171,7 @@ int main(int argc, char** argv) {
       std::cerr << "bodyschema-gpio: estimator configuration: " << dsp::to_string(st) << "\n";
       return 2;
     }
-    Arena arena;
+    firmware::HostArena arena;
     dsp::BodySchemaEstimator estimator;
     if (const dsp::Status st = estimator.init(config, arena.span(dsp::BodySchemaEstimator::required_bytes(config)));
         st != dsp::Status::ok) {
