@@ -131,6 +131,13 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
       return false;
     }
   }
+  confident_ = nullptr;
+  if (config.tdoa == TdoaRule::confident) {
+    const std::span<std::byte> place = carver.take<std::byte>(sizeof(ConfidentDistance));
+    if (carver.failed()) return false;
+    confident_ = new (place.data()) ConfidentDistance();
+    if (!confident_->init(config.sensor_count, config.learning_rate, carver)) return false;
+  }
   if (uses_null(config)) {
     const std::span<std::byte> place = carver.take<std::byte>(sizeof(NullSimilarity));
     if (carver.failed()) return false;
@@ -157,7 +164,6 @@ void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
     null_->push(codes, u);
   }
   round_step(phase);
-
 }
 
 void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
@@ -184,7 +190,16 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
         const WindowStats reference = covariance_.reference_window(ii);
         const PairEstimate e = correlate(covariance_.pair_sums(ii, j), reference, partner,
                                          config_.window, config_.max_lag, r_scratch_);
-        if (e.valid) {
+        if (e.valid && confident_ != nullptr) {
+          const std::span<const float> r(r_scratch_.data(), lag_count(config_.max_lag));
+          const ConfidentTdoa t = confident_tdoa(r, e.tdoa, e.similarity);
+          const float s = config_.similarity == Similarity::smoothed_curve
+                              ? smoothed_->update(ii, j, r, reference.inv_sd, partner)
+                              : map_.smoothed_similarity(ii, j, e.similarity);
+          map_.set(ii, j, t.lag, confident_->update(ii, j, t.magnitude, t.confidence), s);
+          ++counters_.evaluations;
+          counters_.ambiguous += t.ambiguous ? 1U : 0U;
+        } else if (e.valid) {
           if (config_.similarity == Similarity::smoothed_curve) {
             const float s = smoothed_->update(
                 ii, j, std::span<const float>(r_scratch_.data(), lag_count(config_.max_lag)),
@@ -221,6 +236,7 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
   if (phase + 1 == k) {
     if (!covariance_.ready()) return;
     mds_.set_included(healthy_sensors());
+    if (confident_ != nullptr) counters_.completed += confident_->complete(map_.mutable_distances());
     mds_.begin_update(map_.distances());
     mds_pending_ = true;
     if (spread) return;

@@ -23,13 +23,17 @@ bool IncrementalMap::init(std::size_t sensors, float learning_rate, float initia
 }
 
 void IncrementalMap::update(std::size_t i, std::size_t j, std::int16_t tdoa, float similarity) {
-  update_replacing_similarity(i, j, tdoa, keep_ * similarity_[i * n_ + j] + rate_ * similarity);
+  update_replacing_similarity(i, j, tdoa, smoothed_similarity(i, j, similarity));
 }
 
 void IncrementalMap::update_replacing_similarity(std::size_t i, std::size_t j,
                                                  std::int16_t tdoa, float similarity) {
   const float magnitude = static_cast<float>(tdoa < 0 ? -tdoa : tdoa);
-  const float f = keep_ * distance_[i * n_ + j] + rate_ * magnitude;
+  set(i, j, tdoa, keep_ * distance_[i * n_ + j] + rate_ * magnitude, similarity);
+}
+
+void IncrementalMap::set(std::size_t i, std::size_t j, std::int16_t tdoa, float f,
+                         float similarity) {
   distance_[i * n_ + j] = f;
   distance_[j * n_ + i] = f;
   similarity_[i * n_ + j] = similarity;

@@ -20,6 +20,7 @@ const char* to_string(Status status) {
     case Status::dims_invalid: return "dims must be 2 or 3";
     case Status::mds_iterations_zero: return "mds_iterations must be at least 1";
     case Status::similarity_invalid: return "similarity must be paper_mean or smoothed_curve";
+    case Status::tdoa_rule_invalid: return "tdoa must be paper_argmax or confident";
     case Status::similarity_rate_invalid:
       return "similarity_rate (lambda_s, the curve smoothing rate) must be in (0, 1]";
     case Status::arena_too_small: return "arena is smaller than BodySchemaEstimator::required_bytes(config)";

@@ -184,8 +184,10 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
     } else if (option == "--method") {
       if (std::string_view(value) == "paper") {
         c.similarity = dsp::Similarity::paper_mean;
+        c.tdoa = dsp::TdoaRule::paper_argmax;
       } else if (std::string_view(value) == "robust") {
         c.similarity = dsp::Similarity::smoothed_curve;
+        c.tdoa = dsp::TdoaRule::confident;
       } else {
         return err.fail("--method '", value, "': expected paper or robust");
       }

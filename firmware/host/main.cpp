@@ -83,6 +83,7 @@ struct MethodOverrides {
     if (dims) c.dims = *dims;
     if (method) {
       c.similarity = *method == "paper" ? dsp::Similarity::paper_mean : dsp::Similarity::smoothed_curve;
+      c.tdoa = *method == "paper" ? dsp::TdoaRule::paper_argmax : dsp::TdoaRule::confident;
     }
     if (similarity_rate) c.similarity_rate = *similarity_rate;
   }

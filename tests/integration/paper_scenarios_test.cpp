@@ -26,9 +26,7 @@ struct Outcome {
   std::uint64_t excluded = 0;
 };
 
-Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
-  host_sim::Scenario scenario = host_sim::load_scenario(name);
-  scenario.steps = steps;
+Outcome run(const host_sim::Scenario& scenario, std::uint64_t seed) {
   host_sim::SimulatedSource sim(scenario, seed);
   const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   std::vector<float> truth(static_cast<std::size_t>(c.sensor_count) * c.dims);
@@ -48,6 +46,12 @@ Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
   firmware::Application app(sim, sink, est, {.publish_every = 100, .max_samples = 0});
   EXPECT_EQ(app.run(), firmware::StopReason::end_of_stream);
   return {sink.rows(), est.counters(), est.excluded_sensors()};
+}
+
+Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
+  host_sim::Scenario scenario = host_sim::load_scenario(name);
+  scenario.steps = steps;
+  return run(scenario, seed);
 }
 
 double procrustes_at(const Outcome& o, std::uint64_t step) {
@@ -92,6 +96,25 @@ TEST(PaperScenarios, IaRotationClearOfAliasingWithinPointZeroFive) {
   const double e = procrustes_at(o, 10000);
   std::printf("ia_rotate: procrustes %.4f at 10000 steps\n", e);
   EXPECT_LE(e, 0.05);
+}
+
+TEST(PaperScenarios, IaFastRotationAmbiguousPeaksPaperCollapsesRobustMaps) {
+  // 1.2 rad/s: the signals repeat every 82 samples, under 2T = 180, so every pair's
+  // curve has two equal peaks (issue 7). The paper's argmax takes either and the map
+  // collapses; the confident rule takes the short way round.
+  auto run_at = [](host_sim::MethodVariant variant) {
+    host_sim::Scenario s = host_sim::load_scenario("ia_rotate");
+    s.steps = 4000;
+    s.motion.rotate.angular_speed_rad_s = 1.2;
+    s.method.variant = variant;
+    return run(s, 1);
+  };
+  const double paper = procrustes_at(run_at(host_sim::MethodVariant::paper), 4000);
+  const double robust = procrustes_at(run_at(host_sim::MethodVariant::robust), 4000);
+  std::printf("ia_rotate at 1.2 rad/s, 4000 steps: procrustes paper %.4f robust %.4f\n", paper,
+              robust);
+  EXPECT_GT(paper, 0.5);
+  EXPECT_LE(robust, 0.01);
 }
 
 TEST(PaperScenarios, IbQuadrupedHeadIn3dWithinPointTwentyFiveBy10000Steps) {

@@ -40,6 +40,7 @@
 #include "dsp/null_similarity.hpp"
 #include "dsp/power_iteration_mds.hpp"
 #include "dsp/smoothed_correlation.hpp"
+#include "dsp/tdoa_confidence.hpp"
 #include "dsp/status.hpp"
 
 namespace bodyschema::dsp {
@@ -50,6 +51,8 @@ struct EstimatorCounters {
   std::uint64_t codes_clamped = 0;    ///< codes above full scale, clamped
   std::uint64_t evaluations = 0;      ///< pair evaluations that updated F-hat and R-hat
   std::uint64_t skipped_flat = 0;     ///< pair evaluations skipped for a flat window
+  std::uint64_t ambiguous = 0;        ///< TdoaRule::confident: evaluations with an ambiguous peak
+  std::uint64_t completed = 0;        ///< TdoaRule::confident: pair distances completed by MDS-MAP
   std::uint64_t mds_updates = 0;      ///< MDS + clustering updates
 };
 
@@ -72,7 +75,11 @@ class BodySchemaEstimator {
                 : 0) +
            (uses_null(c) ? arena_bytes<std::byte>(sizeof(NullSimilarity)) +
                                NullSimilarity::required_bytes(c)
-                         : 0);
+                         : 0) +
+           (c.tdoa == TdoaRule::confident
+                ? arena_bytes<std::byte>(sizeof(ConfidentDistance)) +
+                      ConfidentDistance::required_bytes(c.sensor_count)
+                : 0);
   }
   [[nodiscard]] static constexpr bool uses_null(const EstimatorConfig& c) {
     return c.similarity == Similarity::smoothed_curve && c.auto_epsilon;
@@ -128,6 +135,8 @@ class BodySchemaEstimator {
   [[nodiscard]] const PowerIterationMds& mds() const { return mds_; }
   /// The smoothed curves: nullptr unless config().similarity is smoothed_curve.
   [[nodiscard]] const SmoothedCorrelation* smoothed() const { return smoothed_; }
+  /// The confidence-weighted distances: nullptr unless config().tdoa is confident.
+  [[nodiscard]] const ConfidentDistance* confident() const { return confident_; }
   /// The null pairs behind the threshold: nullptr unless uses_null(config()).
   [[nodiscard]] const NullSimilarity* null_similarity() const { return null_; }
   /// The clustering threshold: NullSimilarity's once it is ready (auto_epsilon),
@@ -156,6 +165,7 @@ class BodySchemaEstimator {
   // with the paper's method pays two pointers.
   SmoothedCorrelation* smoothed_ = nullptr;
   NullSimilarity* null_ = nullptr;
+  ConfidentDistance* confident_ = nullptr;
   std::span<float> r_scratch_{};
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;

@@ -27,11 +27,24 @@ enum class Similarity : std::uint8_t {
   smoothed_curve,
 };
 
+/// How each evaluation's TDOA goes into F-hat (the distances MDS maps).
+enum class TdoaRule : std::uint8_t {
+  /// The paper: F-hat_ij <- (1 - lambda) F-hat_ij + lambda |Delta T_ij| (eq. 7), every
+  /// argmax alike.
+  paper_argmax,
+  /// Weighted by confidence, ambiguous peaks resolved to the short way round, sub-sample
+  /// peaks, pairs with no evidence completed through the others (ConfidentDistance,
+  /// dsp/tdoa_confidence.hpp); 2 floats per pair and an n x n scratch.
+  confident,
+};
+
 struct EstimatorConfig {
   std::uint16_t sensor_count = 12;    ///< n
   std::uint16_t window = 60;          ///< w, samples per correlation window (eq. 2)
   std::uint16_t max_lag = 90;         ///< T, lags searched in [-T, T] (eq. 3)
   std::uint8_t adc_bits = 12;         ///< codes are in [0, 2^adc_bits)
+  /// The paper's eq. 7 by default; the host programs' robust method chooses confident.
+  TdoaRule tdoa = TdoaRule::paper_argmax;
   std::uint16_t every = 10;           ///< K, samples between evaluations of a pair
   float learning_rate = 0.001f;       ///< lambda (eqs. 7 and 9)
   float initial_distance = 0.0f;      ///< F-hat(0), in lag samples
@@ -84,6 +97,9 @@ struct EstimatorConfig {
   if (c.dims != 2 && c.dims != 3) return Status::dims_invalid;
   if (c.similarity != Similarity::paper_mean && c.similarity != Similarity::smoothed_curve) {
     return Status::similarity_invalid;
+  }
+  if (c.tdoa != TdoaRule::paper_argmax && c.tdoa != TdoaRule::confident) {
+    return Status::tdoa_rule_invalid;
   }
   if (!(c.similarity_rate > 0.0f && c.similarity_rate <= 1.0f)) {
     return Status::similarity_rate_invalid;

@@ -22,6 +22,7 @@ enum class Status : std::uint8_t {
   mds_iterations_zero,   ///< MDS needs at least one power iteration per update
   similarity_invalid,    ///< similarity is not a known Similarity method
   similarity_rate_invalid, ///< similarity_rate (lambda_s) must lie in (0, 1]
+  tdoa_rule_invalid,     ///< tdoa is not a known TdoaRule
   arena_too_small,       ///< the caller's buffer is smaller than required_bytes()
   arena_misaligned,      ///< the caller's buffer is not aligned to kArenaAlignment
 };

@@ -21,6 +21,8 @@ namespace bodyschema::host_sim {
   c.dims = m.dims;
   c.similarity = m.variant == MethodVariant::paper ? dsp::Similarity::paper_mean
                                                    : dsp::Similarity::smoothed_curve;
+  c.tdoa = m.variant == MethodVariant::paper ? dsp::TdoaRule::paper_argmax
+                                             : dsp::TdoaRule::confident;
   c.similarity_rate = static_cast<float>(m.similarity_rate);
   return c;
 }

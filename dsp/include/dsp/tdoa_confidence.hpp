@@ -1,0 +1,121 @@
+// Confident TDOA: which correlation peaks are delays, and a distance matrix weighted by
+// them (beyond the paper; issue 7; EstimatorConfig::tdoa = TdoaRule::confident).
+//
+// The paper's eq. 7 folds every argmax into F-hat with the same weight. Two things go
+// wrong with that:
+//   - Ambiguous curves. Under periodic motion with a period P under about 2T (I-a (a)
+//     above ~0.55 rad/s at 64 ms steps and T = 90) the curve has two or more near-equal
+//     peaks, d and d +- P, and the argmax picks the short or the long way round at
+//     random: the map collapses. assess_peak() finds separated secondary peaks (an
+//     interior local maximum with a dip of at least kAmbiguityDip between it and the
+//     maximum); when one reaches kAmbiguityRatio of the maximum the delay is known only
+//     modulo the period, and the peak nearest d = 0 is taken (the short way round, the
+//     smallest delay the data allow), with its confidence times kAmbiguityWeight.
+//   - Windows with no delay in them (nothing swept across the body): the argmax is
+//     about uniform on [-T, T] and pulls every distance toward T / 2. Their curves are
+//     flat: the peak hardly stands above the curve's own mean. The confidence of an
+//     evaluation is that prominence, c = max(0, R(peak) - mean_d R(d)) (the mean is
+//     eq. 8's, already computed).
+// The peak's position is refined to a fraction of a lag by the parabola through it and
+// its two neighbours (|offset| <= 0.5; none at d = +-T).
+//
+// ConfidentDistance keeps, per pair, the confidence-weighted mean of |TDOA| with the
+// forgetting of eq. 7, and the same EMA of the weights:
+//
+//   F_ij <- F_ij + lambda c (|TDOA| - F_ij),   W_ij <- W_ij + lambda c (1 - W_ij)
+//   D_ij  = F_ij / W_ij                       (F-hat as MDS reads it, in lag samples)
+//
+// With c = 1 always this is eq. 7 divided by 1 - (1 - lambda)^k, the same factor for
+// every pair, and MDS ignores scale: the paper's map, in lag samples from the first
+// evaluation. With varying c no pair is pulled toward F(0) = 0 for having fewer
+// confident evaluations: each D_ij is its own weighted mean. A pair with W_ij = 0 has no
+// distance at all yet (partial data): complete() fills it in by the shortest path
+// through the pairs that have one (Floyd-Warshall, as MDS-MAP does).
+//
+// Measured (docs/REPRODUCTION.md, 10 seeds): I-a (a) at 1.2 rad/s, where the paper's
+// rule collapses (Procrustes 1.00), 0.0002; I-a (c) 0.115 at 8,000 steps against 0.120.
+//
+// Memory: 2 floats per pair and an n x n scratch (with the object: 1,216 B at I-a). Cost: O(2T + 1) per assessment, O(1)
+// per update, O(n^3) per completion (only when some pair has no distance).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "dsp/arena.hpp"
+#include "dsp/estimator_config.hpp"
+#include "dsp/lag_covariance.hpp"
+
+namespace bodyschema::dsp {
+
+inline constexpr float kAmbiguityRatio = 0.9f;   ///< a second peak this high: ambiguous
+inline constexpr float kAmbiguityDip = 0.1f;     ///< R must dip this much between peaks
+inline constexpr float kAmbiguityWeight = 0.25f; ///< confidence factor of ambiguous ones
+
+struct PeakAssessment {
+  std::size_t lag = 0;     ///< index (d + T) of the chosen peak
+  bool interior = false;   ///< the chosen peak is not at d = +-T
+  bool ambiguous = false;  ///< another separated peak reaches `ratio` of the maximum
+  float value = 0.0f;      ///< R at the chosen peak
+  float offset = 0.0f;     ///< sub-sample position of the chosen peak, in [-0.5, 0.5] lags
+};
+
+/// Looks at R(d) (index d + T, 2T + 1 values) whose maximum is at index `best`.
+/// A secondary peak is an interior local maximum m != best such that R dips by at least
+/// `dip` below R(m) somewhere between `best` and m: a bump on the flank of the main
+/// peak is not a second peak. When secondary peaks reach `ratio` R(best) (R(best) > 0)
+/// the curve is ambiguous and the peak nearest d = 0 among them and the maximum is
+/// chosen (ties: the negative d).
+PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip, float ratio);
+
+struct ConfidentTdoa {
+  float magnitude = 0.0f;   ///< |d + offset| of the chosen peak, lag samples
+  float confidence = 0.0f;  ///< c in [0, 1]; 0: no evidence
+  std::int16_t lag = 0;     ///< d of the chosen peak (sign as eq. 3)
+  bool ambiguous = false;
+};
+
+/// The rule above for one evaluation: `r` its curve, `tdoa` its argmax (eq. 3) and
+/// `mean` its eq. 8 mean.
+ConfidentTdoa confident_tdoa(std::span<const float> r, std::int16_t tdoa, float mean);
+
+class ConfidentDistance {
+ public:
+  [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
+    return 2 * arena_bytes<float>(pair_count(sensors)) + arena_bytes<float>(sensors * sensors);
+  }
+
+  bool init(std::size_t sensors, float learning_rate, Arena& arena);
+
+  /// Folds |TDOA| = magnitude with confidence c > 0 into pair (i, j) and returns the
+  /// pair's new D_ij. c <= 0 changes nothing and returns the current D_ij.
+  float update(std::size_t i, std::size_t j, float magnitude, float c);
+
+  /// D_ij (0 while the pair has no evidence).
+  [[nodiscard]] float distance(std::size_t i, std::size_t j) const;
+  /// W_ij: the EMA of the confidences, 0 .. 1 (0: never evaluated with confidence).
+  [[nodiscard]] float evidence(std::size_t i, std::size_t j) const {
+    return weight_[index(i, j)];
+  }
+
+  /// Partial data: the entries of `distances` (n x n, symmetric: the matrix MDS reads)
+  /// of pairs with no evidence are replaced by the shortest path through the graph of
+  /// the pairs with evidence, or by the largest distance when no path exists. Returns
+  /// the number of pairs completed (0 without touching anything when every pair has
+  /// evidence, or none has).
+  std::size_t complete(std::span<float> distances);
+
+ private:
+  [[nodiscard]] static std::size_t index(std::size_t i, std::size_t j) {
+    return i < j ? pair_index(i, j) : pair_index(j, i);
+  }
+
+  std::span<float> sum_{};
+  std::span<float> weight_{};
+  std::span<float> path_{};
+  std::size_t n_ = 0;
+  float rate_ = 0.0f;
+};
+
+}  // namespace bodyschema::dsp
