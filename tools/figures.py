@@ -110,6 +110,9 @@ def fig_errors(out, scenarios, out_png, title):
     if not drawn:
         plt.close(fig)
         return
+    # The first maps (a few hundred steps) can have e_r of several: sensor 0, by which
+    # eq. 11 normalises, may sit near the centroid. Clip so the curves stay readable.
+    axes[0].set_ylim(top=min(axes[0].get_ylim()[1], 1.5))
     axes[0].set_title("relative error e_r (eq. 11, mirror allowed)")
     axes[1].set_title("Procrustes error")
     for ax in axes:
