@@ -10,27 +10,75 @@ std::size_t distance_from_zero(std::size_t index, std::size_t centre) {
   return index > centre ? index - centre : centre - index;
 }
 
+// Checks lag m as a secondary peak (the valley so far already includes r[m]).
+inline void consider(std::span<const float> r, std::size_t m, float valley, float dip,
+                     float floor, PeakAssessment& out) {
+  const std::size_t n = r.size();
+  const float v = r[m];
+  if (v < floor || m == 0 || m + 1 >= n) return;
+  if (!(v >= r[m - 1] && v > r[m + 1] && v - valley >= dip)) return;
+  out.ambiguous = true;
+  const std::size_t centre = n / 2;
+  const std::size_t dm = distance_from_zero(m, centre);
+  const std::size_t dc = distance_from_zero(out.lag, centre);
+  if (dm < dc || (dm == dc && m < out.lag)) {
+    out.lag = m;
+    out.value = v;
+  }
+}
+
 // Walks from `best` to one end of the curve; for every separated secondary peak at least
-// `floor`, flags ambiguity and keeps the one nearest d = 0 in `chosen`.
+// `floor`, flags ambiguity and keeps the one nearest d = 0 in `out`. Blocks of 8 lags
+// whose maximum is under the floor hold no candidate: only their minimum matters (the
+// valley), so they are taken whole.
 void scan_side(std::span<const float> r, std::size_t best, bool right, float dip, float floor,
                PeakAssessment& out) {
+  constexpr std::size_t kBlock = 8;
   const std::size_t n = r.size();
-  const std::size_t centre = n / 2;
   float valley = r[best];
-  std::size_t m = best;
-  for (;;) {
-    if (right ? m + 1 >= n : m == 0) break;
-    m = right ? m + 1 : m - 1;
-    const float v = r[m];
-    valley = v < valley ? v : valley;
-    const bool interior = m > 0 && m + 1 < n;
-    if (interior && v >= r[m - 1] && v > r[m + 1] && v - valley >= dip && v >= floor) {
-      out.ambiguous = true;
-      const std::size_t dm = distance_from_zero(m, centre);
-      const std::size_t dc = distance_from_zero(out.lag, centre);
-      if (dm < dc || (dm == dc && m < out.lag)) {
-        out.lag = m;
-        out.value = v;
+  if (right) {
+    std::size_t m = best + 1;
+    while (m < n) {
+      if (m + kBlock <= n) {
+        float hi = r[m];
+        float lo = r[m];
+        for (std::size_t k = 1; k < kBlock; ++k) {
+          hi = r[m + k] > hi ? r[m + k] : hi;
+          lo = r[m + k] < lo ? r[m + k] : lo;
+        }
+        if (hi < floor) {
+          valley = lo < valley ? lo : valley;
+          m += kBlock;
+          continue;
+        }
+      }
+      const std::size_t end = m + kBlock < n ? m + kBlock : n;
+      for (; m < end; ++m) {
+        valley = r[m] < valley ? r[m] : valley;
+        consider(r, m, valley, dip, floor, out);
+      }
+    }
+  } else {
+    std::size_t m = best;  // one past the next lag to look at
+    while (m > 0) {
+      if (m >= kBlock) {
+        float hi = r[m - 1];
+        float lo = r[m - 1];
+        for (std::size_t k = 2; k <= kBlock; ++k) {
+          hi = r[m - k] > hi ? r[m - k] : hi;
+          lo = r[m - k] < lo ? r[m - k] : lo;
+        }
+        if (hi < floor) {
+          valley = lo < valley ? lo : valley;
+          m -= kBlock;
+          continue;
+        }
+      }
+      const std::size_t end = m >= kBlock ? m - kBlock : 0;
+      while (m > end) {
+        --m;
+        valley = r[m] < valley ? r[m] : valley;
+        consider(r, m, valley, dip, floor, out);
       }
     }
   }

@@ -4,11 +4,13 @@
 //   ./dsp_bench                      (Google Benchmark flags work as usual)
 //   ./dsp_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
-// BM_Incremental/<shape>/<cache>: cache 1 turns on EstimatorConfig::window_cache (more
-// memory, identical results). The closing table divides the batch per-sample time by the
+// BM_Incremental/<shape>/<cache>/<method>: cache 1 turns on EstimatorConfig::window_cache
+// (more memory, identical results); method 0 is the paper's, 1 the host programs' robust
+// default. The closing table divides the batch per-sample time by the
 // incremental ones (medians when repetitions are asked for).
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -39,12 +41,22 @@ std::vector<std::vector<std::uint16_t>> make_frames(std::size_t n, std::size_t c
   return frames;
 }
 
-EstimatorConfig config_of(const Shape& s, bool window_cache = false) {
+// method 0: the paper's (eq. 7 TDOAs, eq. 8 similarity: what issue 2's goals are about);
+// 1: the host programs' robust default (confident TDOAs, smoothed-curve similarity and
+// its null pairs).
+EstimatorConfig config_of(const Shape& s, bool window_cache = false, int method = 0) {
   EstimatorConfig c;
   c.sensor_count = s.n;
   c.window = s.w;
   c.max_lag = s.t;
   c.window_cache = window_cache;
+  if (method == 0) {
+    c.similarity = bodyschema::dsp::Similarity::paper_mean;
+    c.tdoa = bodyschema::dsp::TdoaRule::paper_argmax;
+  } else {
+    c.similarity = bodyschema::dsp::Similarity::smoothed_curve;
+    c.tdoa = bodyschema::dsp::TdoaRule::confident;
+  }
   return c;
 }
 
@@ -52,7 +64,7 @@ EstimatorConfig config_of(const Shape& s, bool window_cache = false) {
 // and the MDS + clustering update once per K samples.
 void BM_Incremental(benchmark::State& state) {
   const Shape s = kShapes[state.range(0)];
-  const EstimatorConfig c = config_of(s, state.range(1) != 0);
+  const EstimatorConfig c = config_of(s, state.range(1) != 0, static_cast<int>(state.range(2)));
   const std::size_t bytes = BodySchemaEstimator::required_bytes(c);
   std::vector<std::byte> mem(bytes + 64);
   void* p = mem.data();
@@ -73,6 +85,7 @@ void BM_Incremental(benchmark::State& state) {
   state.counters["state_KiB"] = static_cast<double>(bytes) / 1024.0;
   state.SetLabel(std::string("n=") + std::to_string(s.n) + " w=" + std::to_string(s.w) +
                  " T=" + std::to_string(s.t) + (c.window_cache ? " cache" : "") +
+                 (state.range(2) != 0 ? " robust" : " paper") +
                  " kernel=" + bodyschema::dsp::detail::lag_kernel_name());
 }
 
@@ -120,7 +133,7 @@ void BM_MdsUpdate(benchmark::State& state) {
   state.SetLabel("n=" + std::to_string(n) + " dims=3 iterations/vector=" + std::to_string(c.mds_iterations));
 }
 
-BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchEveryTen)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MdsUpdate)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 
@@ -133,36 +146,35 @@ class RatioReporter : public benchmark::ConsoleReporter {
     for (const auto& r : runs) {
       if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "median") continue;
       const std::string name = r.run_name.function_name;
-      const std::string args = r.run_name.args;  // "shape" or "shape/cache"
-      const int shape = std::stoi(args);
+      const std::string args = r.run_name.args;  // "shape" or "shape/cache/method"
+      int shape = 0, cache = 0, method = 0;
+      std::sscanf(args.c_str(), "%d/%d/%d", &shape, &cache, &method);
       const double us = r.GetAdjustedRealTime();  // microseconds per iteration
-      if (name == "BM_Incremental") {
-        (args.find("/1") != std::string::npos ? cached_ : incremental_)[shape] = us;
-      }
+      if (name == "BM_Incremental") incremental_[{shape, cache, method}] = us;
       if (name == "BM_BatchEveryTen") batch_[shape] = us / 10.0;
     }
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\n%-18s %14s %8s %14s %8s %14s\n", "configuration", "incremental us", "ratio",
-                "+cache us", "ratio", "batch/10 us");
-    for (const auto& [idx, inc] : incremental_) {
+    std::printf("\nmicroseconds per sample (ratio: batch / incremental)\n");
+    std::printf("%-18s %12s %7s %12s %7s %12s %7s %12s\n", "configuration", "paper", "ratio",
+                "paper+cache", "ratio", "robust", "ratio", "batch/10");
+    for (const auto& [idx, batch] : batch_) {
       const Shape s = kShapes[idx];
-      const auto b = batch_.find(idx);
-      const auto c = cached_.find(idx);
       char label[64];
       std::snprintf(label, sizeof label, "n=%u w=%u T=%u", s.n, s.w, s.t);
-      const double batch = b == batch_.end() ? 0.0 : b->second;
-      const double cache = c == cached_.end() ? 0.0 : c->second;
-      std::printf("%-18s %14.3f %7.0fx %14.3f %7.0fx %14.3f\n", label, inc,
-                  batch > 0 ? batch / inc : 0.0, cache, batch > 0 && cache > 0 ? batch / cache : 0.0,
-                  batch);
+      std::printf("%-18s", label);
+      for (const auto& key : {std::array<int, 3>{idx, 0, 0}, {idx, 1, 0}, {idx, 0, 1}}) {
+        const auto it = incremental_.find(key);
+        const double us = it == incremental_.end() ? 0.0 : it->second;
+        std::printf(" %12.3f %6.0fx", us, us > 0 ? batch / us : 0.0);
+      }
+      std::printf(" %12.3f\n", batch);
     }
   }
 
  private:
-  std::map<int, double> incremental_;
-  std::map<int, double> cached_;
+  std::map<std::array<int, 3>, double> incremental_;
   std::map<int, double> batch_;
 };
 

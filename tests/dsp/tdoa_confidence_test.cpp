@@ -69,6 +69,63 @@ TEST(AssessPeak, ALowerSecondPeakOrABumpOnTheFlankIsNotAmbiguous) {
   EXPECT_FALSE(a.ambiguous);
 }
 
+// The definition, written directly (O(n^2)): for the fast scan to be checked against.
+PeakAssessment reference_assess(const std::vector<float>& r, std::size_t best, float dip,
+                                float ratio) {
+  PeakAssessment out;
+  const std::size_t n = r.size();
+  const std::size_t centre = n / 2;
+  out.lag = best;
+  out.value = r[best];
+  const float floor = r[best] > 0.0f ? ratio * r[best] : r[best];
+  auto from_zero = [&](std::size_t l) { return l > centre ? l - centre : centre - l; };
+  for (std::size_t m = 1; m + 1 < n; ++m) {
+    if (m == best || r[m] < floor || !(r[m] >= r[m - 1] && r[m] > r[m + 1])) continue;
+    float valley = r[m];
+    for (std::size_t l = (m < best ? m : best + 1); l <= (m < best ? best - 1 : m); ++l)
+      valley = r[l] < valley ? r[l] : valley;
+    if (r[m] - valley < dip) continue;
+    out.ambiguous = true;
+    if (from_zero(m) < from_zero(out.lag) || (from_zero(m) == from_zero(out.lag) && m < out.lag)) {
+      out.lag = m;
+      out.value = r[m];
+    }
+  }
+  return out;
+}
+
+TEST(AssessPeak, AgreesWithTheDefinitionOnRandomCurves) {
+  std::uint64_t state = 12345;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  int ambiguous = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    // Smoothed random walks and sums of periodic bumps, 2T + 1 = 101 lags.
+    std::vector<float> r(kLags);
+    double x = 0.0, v = 0.0;
+    const double period = 15.0 + 60.0 * uniform();
+    const double mix = uniform();
+    for (std::size_t l = 0; l < kLags; ++l) {
+      v = 0.8 * v + (uniform() - 0.5) * 0.2;
+      x += v;
+      const double wave = std::cos(6.283185307 * static_cast<double>(l) / period);
+      r[l] = static_cast<float>(mix * wave + (1.0 - mix) * std::tanh(x));
+    }
+    const std::size_t best = argmax(r);
+    const PeakAssessment a = assess_peak(r, best, kAmbiguityDip, kAmbiguityRatio);
+    const PeakAssessment b = reference_assess(r, best, kAmbiguityDip, kAmbiguityRatio);
+    ASSERT_EQ(a.ambiguous, b.ambiguous) << trial;
+    ASSERT_EQ(a.lag, b.lag) << trial;
+    ASSERT_EQ(a.value, b.value) << trial;
+    ambiguous += a.ambiguous ? 1 : 0;
+  }
+  // Both kinds were exercised.
+  EXPECT_GT(ambiguous, 300);
+  EXPECT_LT(ambiguous, 2700);
+}
+
 TEST(AssessPeak, AMaximumOnTheEdgeIsNotInterior) {
   std::vector<float> r(kLags);
   for (std::size_t l = 0; l < kLags; ++l) r[l] = static_cast<float>(l) / static_cast<float>(kLags);
