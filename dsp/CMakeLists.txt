@@ -11,7 +11,7 @@ add_library(bodyschema_dsp STATIC
   src/incremental_map.cpp
   src/smoothed_correlation.cpp
   src/null_similarity.cpp
-  src/tdoa_confidence.cpp
+  src/confident_distance.cpp
   src/power_iteration_mds.cpp
   src/clustering.cpp
   src/body_schema_estimator.cpp

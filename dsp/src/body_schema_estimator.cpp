@@ -119,7 +119,8 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
 
 bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& carver) {
   static_assert(std::is_trivially_destructible_v<SmoothedCorrelation> &&
-                    std::is_trivially_destructible_v<NullSimilarity>,
+                    std::is_trivially_destructible_v<NullSimilarity> &&
+                    std::is_trivially_destructible_v<ConfidentDistance>,
                 "they live in the arena and are never destroyed");
   smoothed_ = nullptr;
   null_ = nullptr;
@@ -192,13 +193,12 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
                                          config_.window, config_.max_lag, r_scratch_);
         if (e.valid && confident_ != nullptr) {
           const std::span<const float> r(r_scratch_.data(), lag_count(config_.max_lag));
-          const ConfidentTdoa t = confident_tdoa(r, e.tdoa, e.similarity);
+          const ConfidentTdoa t = confident_tdoa(r, config_.max_lag, e.tdoa, e.similarity);
           const float s = config_.similarity == Similarity::smoothed_curve
                               ? smoothed_->update(ii, j, r, reference.inv_sd, partner)
                               : map_.smoothed_similarity(ii, j, e.similarity);
-          map_.set(ii, j, t.lag, confident_->update(ii, j, t.magnitude, t.confidence), s);
+          map_.set(ii, j, e.tdoa, confident_->fold(ii, j, t), s);
           ++counters_.evaluations;
-          counters_.ambiguous += t.ambiguous ? 1U : 0U;
         } else if (e.valid) {
           if (config_.similarity == Similarity::smoothed_curve) {
             const float s = smoothed_->update(
@@ -236,8 +236,9 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
   if (phase + 1 == k) {
     if (!covariance_.ready()) return;
     mds_.set_included(healthy_sensors());
-    if (confident_ != nullptr) counters_.completed += confident_->complete(map_.mutable_distances());
-    mds_.begin_update(map_.distances());
+    mds_.begin_update(confident_ != nullptr
+                          ? confident_->complete(map_.distances(), mds_.included_mask())
+                          : map_.distances());
     mds_pending_ = true;
     if (spread) return;
     for (std::size_t v = 0; v < dims; ++v) mds_.update_vector(v, config_.mds_iterations);

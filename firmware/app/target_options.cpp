@@ -183,11 +183,9 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       ok = parse_integer(value, c.every);
     } else if (option == "--method") {
       if (std::string_view(value) == "paper") {
-        c.similarity = dsp::Similarity::paper_mean;
-        c.tdoa = dsp::TdoaRule::paper_argmax;
+        dsp::apply_method(c, dsp::Method::paper);
       } else if (std::string_view(value) == "robust") {
-        c.similarity = dsp::Similarity::smoothed_curve;
-        c.tdoa = dsp::TdoaRule::confident;
+        dsp::apply_method(c, dsp::Method::robust);
       } else {
         return err.fail("--method '", value, "': expected paper or robust");
       }

@@ -58,13 +58,17 @@ struct MethodOverrides {
   std::optional<float> learning_rate, epsilon;
   std::optional<std::uint8_t> dims;
   std::optional<std::string> method;
+  std::optional<std::string> tdoa;
   std::optional<float> similarity_rate;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--method", method,
-                   "robust (default: R-hat from the time-smoothed correlation curve) or paper "
-                   "(the literal eq. 8 mean smoothed by eq. 9)")
+                   "robust (default: R-hat from the time-smoothed correlation curve, F-hat from "
+                   "confidence-weighted TDOAs) or paper (eqs. 7-9 literally)")
         ->check(CLI::IsMember({"robust", "paper"}));
+    cmd.add_option("--tdoa", tdoa,
+                   "TDOA rule, overriding the method's: paper (eq. 7) or confident")
+        ->check(CLI::IsMember({"paper", "confident"}));
     cmd.add_option("--similarity-rate", similarity_rate,
                    "lambda_s: smoothing rate of the correlation curve per evaluation (robust)");
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
@@ -81,10 +85,8 @@ struct MethodOverrides {
     if (learning_rate) c.learning_rate = *learning_rate;
     if (epsilon) c.epsilon = *epsilon;
     if (dims) c.dims = *dims;
-    if (method) {
-      c.similarity = *method == "paper" ? dsp::Similarity::paper_mean : dsp::Similarity::smoothed_curve;
-      c.tdoa = *method == "paper" ? dsp::TdoaRule::paper_argmax : dsp::TdoaRule::confident;
-    }
+    if (method) dsp::apply_method(c, *method == "paper" ? dsp::Method::paper : dsp::Method::robust);
+    if (tdoa) c.tdoa = *tdoa == "paper" ? dsp::TdoaRule::paper_argmax : dsp::TdoaRule::confident;
     if (similarity_rate) c.similarity_rate = *similarity_rate;
   }
 };
@@ -154,6 +156,7 @@ struct RunResult {
   std::vector<dsp::MorphologyEvent> events;
   std::uint64_t events_missed = 0;
   std::uint64_t excluded = 0;  // sensors left out of the final map
+  std::optional<std::pair<std::uint64_t, std::uint64_t>> confident;  // (ambiguous, completed)
 };
 
 /// A file as a firmware::TextOutput, for --dump: the same SchemaText the target images write.
@@ -225,6 +228,9 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
   result.excluded = sink.excluded();
   result.last = sink.last();
   result.counters = est.get().counters();
+  if (const dsp::ConfidentDistance* c = est.get().confident(); c != nullptr) {
+    result.confident = std::pair{c->ambiguous_count(), c->completed_count()};
+  }
   result.source = source.stats();
   return result;
 }
@@ -425,11 +431,16 @@ void write_outputs(const fs::path& dir, const std::vector<RunResult>& runs, cons
 }
 
 void print_counters(const RunResult& r) {
-  std::printf("samples %llu, pair evaluations %llu (skipped flat %llu), MDS updates %llu, "
-              "source: missing %llu, gaps %llu, malformed %llu\n",
+  std::printf("samples %llu, pair evaluations %llu (skipped flat %llu",
               static_cast<unsigned long long>(r.counters.samples),
               static_cast<unsigned long long>(r.counters.evaluations),
-              static_cast<unsigned long long>(r.counters.skipped_flat),
+              static_cast<unsigned long long>(r.counters.skipped_flat));
+  if (r.confident) {
+    std::printf(", ambiguous %llu; distances completed %llu",
+                static_cast<unsigned long long>(r.confident->first),
+                static_cast<unsigned long long>(r.confident->second));
+  }
+  std::printf("), MDS updates %llu, source: missing %llu, gaps %llu, malformed %llu\n",
               static_cast<unsigned long long>(r.counters.mds_updates),
               static_cast<unsigned long long>(r.source.samples_missing),
               static_cast<unsigned long long>(r.source.gaps),

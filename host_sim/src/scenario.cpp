@@ -289,8 +289,10 @@ void read_method(TableReader method, MethodParameters& m) {
       "variant", {{"robust", MethodVariant::robust}, {"paper", MethodVariant::paper}}, m.variant);
   m.similarity_rate =
       method.number("similarity_rate", Range{0.0, 1.0, true, false}, m.similarity_rate);
+  m.tdoa = method.choice<TdoaVariant>(
+      "tdoa", {{"paper", TdoaVariant::paper}, {"confident", TdoaVariant::confident}}, m.tdoa);
   method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
-                           "variant", "similarity_rate"}));
+                           "variant", "similarity_rate", "tdoa"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

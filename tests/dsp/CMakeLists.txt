@@ -10,7 +10,7 @@ bodyschema_test(body_schema_estimator_test SOURCES body_schema_estimator_test.cp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(smoothed_correlation_test SOURCES smoothed_correlation_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
-bodyschema_test(tdoa_confidence_test SOURCES tdoa_confidence_test.cpp
+bodyschema_test(confident_distance_test SOURCES confident_distance_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(metrics_test SOURCES metrics_test.cpp LABELS "unit;dsp" LIBS bodyschema::metrics)
 bodyschema_test(no_heap_test SOURCES no_heap_test.cpp ../support/allocation_counter.cpp

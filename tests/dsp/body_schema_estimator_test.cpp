@@ -45,6 +45,7 @@ TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
       {[](EstimatorConfig& c) { c.dims = 4; }, Status::dims_invalid},
       {[](EstimatorConfig& c) { c.mds_iterations = 0; }, Status::mds_iterations_zero},
       {[](EstimatorConfig& c) { c.similarity = static_cast<Similarity>(7); }, Status::similarity_invalid},
+      {[](EstimatorConfig& c) { c.tdoa = static_cast<TdoaRule>(7); }, Status::tdoa_rule_invalid},
       {[](EstimatorConfig& c) { c.similarity_rate = 0.0f; }, Status::similarity_rate_invalid},
       {[](EstimatorConfig& c) { c.similarity_rate = 1.5f; }, Status::similarity_rate_invalid},
   };
@@ -59,7 +60,7 @@ TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
     EXPECT_FALSE(est.initialised());
     messages.insert(to_string(b.want));
   }
-  EXPECT_EQ(messages.size(), 14U) << "each status needs its own message";
+  EXPECT_EQ(messages.size(), 15U) << "each status needs its own message";
   // The largest 12-bit window that still fits the exact sums.
   EstimatorConfig edge;
   edge.window = 511;

@@ -172,6 +172,11 @@ TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
   const Scenario paper =
       parse_scenario(replaced(read_text("ia_rotate"), "[method]", "[method]\nvariant = \"paper\""), "p.toml");
   EXPECT_EQ(paper.method.variant, MethodVariant::paper);
+  EXPECT_EQ(paper.method.tdoa, TdoaVariant::by_variant);
+  const Scenario tdoa =
+      parse_scenario(replaced(read_text("ia_rotate"), "[method]", "[method]\ntdoa = \"paper\""), "t.toml");
+  EXPECT_EQ(tdoa.method.variant, MethodVariant::robust);
+  EXPECT_EQ(tdoa.method.tdoa, TdoaVariant::paper);
 }
 
 TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
@@ -184,6 +189,10 @@ TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
       error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nvariant = \"fancy\""));
   EXPECT_EQ(variant.key(), "method.variant");
   EXPECT_NE(variant.problem().find("\"robust\", \"paper\""), std::string::npos) << variant.what();
+  const ScenarioError tdoa =
+      error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\ntdoa = \"argmax\""));
+  EXPECT_EQ(tdoa.key(), "method.tdoa");
+  EXPECT_NE(tdoa.problem().find("\"paper\", \"confident\""), std::string::npos) << tdoa.what();
 }
 
 TEST(MalformedScenario, MissingKeyIsNamed) {

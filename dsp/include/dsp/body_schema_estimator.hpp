@@ -8,6 +8,9 @@
 //   Clustering (section 2.4)                     Clustering (eq. 10)
 //   Beyond the paper (config.similarity)         SmoothedCorrelation: R-hat from the
 //                                                peak of the time-smoothed curve
+//                    (config.auto_epsilon)       NullSimilarity: epsilon from null pairs
+//                    (config.tdoa)               ConfidentDistance: F-hat weighted by
+//                                                each peak's confidence
 //
 // Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
@@ -33,6 +36,7 @@
 
 #include "dsp/arena.hpp"
 #include "dsp/clustering.hpp"
+#include "dsp/confident_distance.hpp"
 #include "dsp/cross_correlation.hpp"
 #include "dsp/estimator_config.hpp"
 #include "dsp/incremental_map.hpp"
@@ -40,7 +44,6 @@
 #include "dsp/null_similarity.hpp"
 #include "dsp/power_iteration_mds.hpp"
 #include "dsp/smoothed_correlation.hpp"
-#include "dsp/tdoa_confidence.hpp"
 #include "dsp/status.hpp"
 
 namespace bodyschema::dsp {
@@ -51,8 +54,6 @@ struct EstimatorCounters {
   std::uint64_t codes_clamped = 0;    ///< codes above full scale, clamped
   std::uint64_t evaluations = 0;      ///< pair evaluations that updated F-hat and R-hat
   std::uint64_t skipped_flat = 0;     ///< pair evaluations skipped for a flat window
-  std::uint64_t ambiguous = 0;        ///< TdoaRule::confident: evaluations with an ambiguous peak
-  std::uint64_t completed = 0;        ///< TdoaRule::confident: pair distances completed by MDS-MAP
   std::uint64_t mds_updates = 0;      ///< MDS + clustering updates
 };
 

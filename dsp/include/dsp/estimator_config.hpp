@@ -34,7 +34,7 @@ enum class TdoaRule : std::uint8_t {
   paper_argmax,
   /// Weighted by confidence, ambiguous peaks resolved to the short way round, sub-sample
   /// peaks, pairs with no evidence completed through the others (ConfidentDistance,
-  /// dsp/tdoa_confidence.hpp); 2 floats per pair and an n x n scratch.
+  /// dsp/confident_distance.hpp); 2 floats per pair and an n x n scratch.
   confident,
 };
 
@@ -76,6 +76,18 @@ struct EstimatorConfig {
   // (Fields ordered so the struct has no padding to spare: it is copied into every
   // estimator, and the I-a microcontroller image counts its bytes.)
 };
+
+/// The two methods the programs offer, as bundles of the choices above.
+enum class Method : std::uint8_t {
+  paper,   ///< the literal method: eq. 8 similarity, eq. 7 TDOAs
+  robust,  ///< ours: smoothed-curve similarity (null-pair threshold), confident TDOAs
+};
+
+/// Sets the fields a Method decides (similarity, tdoa) and leaves the rest.
+constexpr void apply_method(EstimatorConfig& c, Method m) {
+  c.similarity = m == Method::paper ? Similarity::paper_mean : Similarity::smoothed_curve;
+  c.tdoa = m == Method::paper ? TdoaRule::paper_argmax : TdoaRule::confident;
+}
 
 /// Checks a configuration without touching memory. init() calls it first; it is
 /// constexpr so a configuration fixed at compile time is checked by static_assert.

@@ -42,7 +42,7 @@ class IncrementalMap {
     return keep_ * similarity_[i * n_ + j] + rate_ * similarity;
   }
   /// Writes pair (i, j)'s entries as computed by the caller (ConfidentDistance's D_ij
-  /// and a similarity already smoothed), and its latest raw TDOA.
+  /// and a similarity already smoothed), and its latest raw TDOA (eq. 3's argmax).
   void set(std::size_t i, std::size_t j, std::int16_t tdoa, float distance, float similarity);
 
   [[nodiscard]] float distance(std::size_t i, std::size_t j) const { return distance_[i * n_ + j]; }
@@ -54,7 +54,6 @@ class IncrementalMap {
     return last_tdoa_[i * n_ + j];
   }
   [[nodiscard]] std::span<const float> distances() const { return distance_; }
-  [[nodiscard]] std::span<float> mutable_distances() { return distance_; }
   [[nodiscard]] std::span<const float> similarities() const { return similarity_; }
   [[nodiscard]] std::size_t sensors() const { return n_; }
 

@@ -19,10 +19,9 @@ namespace bodyschema::host_sim {
   c.learning_rate = static_cast<float>(m.learning_rate);
   c.epsilon = static_cast<float>(m.epsilon);
   c.dims = m.dims;
-  c.similarity = m.variant == MethodVariant::paper ? dsp::Similarity::paper_mean
-                                                   : dsp::Similarity::smoothed_curve;
-  c.tdoa = m.variant == MethodVariant::paper ? dsp::TdoaRule::paper_argmax
-                                             : dsp::TdoaRule::confident;
+  dsp::apply_method(c, m.variant == MethodVariant::paper ? dsp::Method::paper : dsp::Method::robust);
+  if (m.tdoa == TdoaVariant::paper) c.tdoa = dsp::TdoaRule::paper_argmax;
+  if (m.tdoa == TdoaVariant::confident) c.tdoa = dsp::TdoaRule::confident;
   c.similarity_rate = static_cast<float>(m.similarity_rate);
   return c;
 }

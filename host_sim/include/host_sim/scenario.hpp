@@ -34,12 +34,17 @@ namespace bodyschema::host_sim {
 /// "octahedron" (6: a ring of four at 0 deg). Empty for an unknown name.
 [[nodiscard]] std::vector<Vec3> sphere_layout(std::string_view name);
 
-/// The paper's literal method, or ours with the time-smoothed similarity (issue 7).
+/// The paper's literal method, or ours: the time-smoothed similarity and confident
+/// TDOAs (issue 7).
 enum class MethodVariant : std::uint8_t { robust, paper };
+
+/// [method] tdoa: the TDOA rule, when it is not the variant's own (issue 7 comparisons).
+enum class TdoaVariant : std::uint8_t { by_variant, paper, confident };
 
 /// The method's parameters (paper Tables 1 and 2), passed through to the estimator.
 struct MethodParameters {
   MethodVariant variant = MethodVariant::robust;  ///< [method] variant = "robust" | "paper"
+  TdoaVariant tdoa = TdoaVariant::by_variant;     ///< [method] tdoa = "paper" | "confident"
   double similarity_rate = 0.003;  ///< lambda_s of the smoothed curve (robust only)
   std::uint16_t window = 60;      ///< w, samples per correlation window (eq. 2)
   std::uint16_t max_lag = 90;     ///< T, lags searched in [-T, T] (eq. 3)

@@ -1,4 +1,4 @@
-#include "dsp/tdoa_confidence.hpp"
+#include "dsp/confident_distance.hpp"
 
 #include <cstddef>
 
@@ -8,6 +8,17 @@ namespace {
 
 std::size_t distance_from_zero(std::size_t index, std::size_t centre) {
   return index > centre ? index - centre : centre - index;
+}
+
+inline float larger(float a, float b) { return a > b ? a : b; }
+inline float smaller(float a, float b) { return a < b ? a : b; }
+
+// Maximum and minimum of 8 consecutive values, as a tree (no dependency chain).
+inline void block_range(const float* q, float& hi, float& lo) {
+  hi = larger(larger(larger(q[0], q[1]), larger(q[2], q[3])),
+              larger(larger(q[4], q[5]), larger(q[6], q[7])));
+  lo = smaller(smaller(smaller(q[0], q[1]), smaller(q[2], q[3])),
+               smaller(smaller(q[4], q[5]), smaller(q[6], q[7])));
 }
 
 // Checks lag m as a secondary peak (the valley so far already includes r[m]).
@@ -20,9 +31,9 @@ inline void consider(std::span<const float> r, std::size_t m, float valley, floa
   out.ambiguous = true;
   const std::size_t centre = n / 2;
   const std::size_t dm = distance_from_zero(m, centre);
-  const std::size_t dc = distance_from_zero(out.lag, centre);
-  if (dm < dc || (dm == dc && m < out.lag)) {
-    out.lag = m;
+  const std::size_t dc = distance_from_zero(out.index, centre);
+  if (dm < dc || (dm == dc && m < out.index)) {
+    out.index = m;
     out.value = v;
   }
 }
@@ -40,12 +51,9 @@ void scan_side(std::span<const float> r, std::size_t best, bool right, float dip
     std::size_t m = best + 1;
     while (m < n) {
       if (m + kBlock <= n) {
-        float hi = r[m];
-        float lo = r[m];
-        for (std::size_t k = 1; k < kBlock; ++k) {
-          hi = r[m + k] > hi ? r[m + k] : hi;
-          lo = r[m + k] < lo ? r[m + k] : lo;
-        }
+        float hi = 0.0f;
+        float lo = 0.0f;
+        block_range(r.data() + m, hi, lo);
         if (hi < floor) {
           valley = lo < valley ? lo : valley;
           m += kBlock;
@@ -62,12 +70,9 @@ void scan_side(std::span<const float> r, std::size_t best, bool right, float dip
     std::size_t m = best;  // one past the next lag to look at
     while (m > 0) {
       if (m >= kBlock) {
-        float hi = r[m - 1];
-        float lo = r[m - 1];
-        for (std::size_t k = 2; k <= kBlock; ++k) {
-          hi = r[m - k] > hi ? r[m - k] : hi;
-          lo = r[m - k] < lo ? r[m - k] : lo;
-        }
+        float hi = 0.0f;
+        float lo = 0.0f;
+        block_range(r.data() + (m - kBlock), hi, lo);
         if (hi < floor) {
           valley = lo < valley ? lo : valley;
           m -= kBlock;
@@ -89,13 +94,28 @@ void scan_side(std::span<const float> r, std::size_t best, bool right, float dip
 PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip, float ratio) {
   PeakAssessment out;
   const std::size_t n = r.size();
-  if (n < 3 || best >= n) return out;
-  out.lag = best;
+  out.index = best;
+  if (best >= n) return out;
   out.value = r[best];
+  if (n < 3) return out;
   const float floor = r[best] > 0.0f ? ratio * r[best] : r[best];
-  scan_side(r, best, false, dip, floor, out);
-  scan_side(r, best, true, dip, floor, out);
-  const std::size_t l = out.lag;
+  // Most curves have nothing outside the main lobe (the run of lags >= floor around the
+  // maximum) that reaches the floor: then there is no secondary peak, as long as the lobe
+  // itself cannot hold a dip of `dip` (r[best] - floor < dip: always so for R <= 1 at
+  // kAmbiguityRatio). The count is a plain compare-and-add loop, which compilers
+  // vectorise.
+  std::size_t lo = best;
+  while (lo > 0 && r[lo - 1] >= floor) --lo;
+  std::size_t hi = best;
+  while (hi + 1 < n && r[hi + 1] >= floor) ++hi;
+  std::size_t reaching = 0;
+  for (std::size_t l = 0; l < lo; ++l) reaching += r[l] >= floor ? 1U : 0U;
+  for (std::size_t l = hi + 1; l < n; ++l) reaching += r[l] >= floor ? 1U : 0U;
+  if (reaching != 0 || !(r[best] - floor < dip)) {
+    scan_side(r, best, false, dip, floor, out);
+    scan_side(r, best, true, dip, floor, out);
+  }
+  const std::size_t l = out.index;
   out.interior = l > 0 && l + 1 < n;
   if (out.interior) {
     const float a = r[l - 1];
@@ -105,22 +125,25 @@ PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip
     if (curvature < 0.0f) {
       float offset = 0.5f * (a - c) / curvature;
       offset = offset > 0.5f ? 0.5f : (offset < -0.5f ? -0.5f : offset);
-      out.offset = offset;
+      out.offset_lags = offset;
     }
   }
   return out;
 }
 
-ConfidentTdoa confident_tdoa(std::span<const float> r, std::int16_t tdoa, float mean) {
+ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std::int16_t tdoa,
+                             float mean) {
   ConfidentTdoa out;
-  const std::size_t max_lag = r.size() / 2;
-  const auto best = static_cast<std::size_t>(std::int32_t{tdoa} + static_cast<std::int32_t>(max_lag));
-  const PeakAssessment a = assess_peak(r, best, kAmbiguityDip, kAmbiguityRatio);
-  out.lag = static_cast<std::int16_t>(static_cast<std::int32_t>(a.lag) -
+  const std::size_t lags = lag_count(max_lag);
+  const std::int32_t index = std::int32_t{tdoa} + static_cast<std::int32_t>(max_lag);
+  if (r.size() < lags || index < 0 || index >= static_cast<std::int32_t>(lags)) return out;
+  const PeakAssessment a = assess_peak(r.first(lags), static_cast<std::size_t>(index),
+                                       kAmbiguityDip, kAmbiguityRatio);
+  out.lag = static_cast<std::int16_t>(static_cast<std::int32_t>(a.index) -
                                       static_cast<std::int32_t>(max_lag));
   out.ambiguous = a.ambiguous;
-  const float position = static_cast<float>(out.lag) + a.offset;
-  out.magnitude = position < 0.0f ? -position : position;
+  const float position = static_cast<float>(out.lag) + a.offset_lags;
+  out.magnitude_lags = position < 0.0f ? -position : position;
   const float prominence = a.value - mean;
   float c = prominence > 0.0f ? prominence : 0.0f;
   c = c > 1.0f ? 1.0f : c;
@@ -136,62 +159,85 @@ bool ConfidentDistance::init(std::size_t sensors, float learning_rate, Arena& ar
   n_ = sensors;
   for (float& v : sum_) v = 0.0f;
   for (float& v : weight_) v = 0.0f;
+  ambiguous_ = 0;
+  completed_ = 0;
   rate_ = learning_rate;
   return true;
 }
 
-float ConfidentDistance::update(std::size_t i, std::size_t j, float magnitude, float c) {
+float ConfidentDistance::fold(std::size_t i, std::size_t j, const ConfidentTdoa& t) {
+  if (i == j) return 0.0f;
   const std::size_t k = index(i, j);
-  if (c > 0.0f) {
-    const float g = rate_ * c;
-    sum_[k] += g * (magnitude - sum_[k]);
+  ambiguous_ += t.ambiguous ? 1U : 0U;
+  if (t.confidence > 0.0f) {
+    const float g = rate_ * t.confidence;
+    sum_[k] += g * (t.magnitude_lags - sum_[k]);
     weight_[k] += g * (1.0f - weight_[k]);
   }
   return weight_[k] > 0.0f ? sum_[k] / weight_[k] : 0.0f;
 }
 
 float ConfidentDistance::distance(std::size_t i, std::size_t j) const {
+  if (i == j) return 0.0f;
   const std::size_t k = index(i, j);
   return weight_[k] > 0.0f ? sum_[k] / weight_[k] : 0.0f;
 }
 
-std::size_t ConfidentDistance::complete(std::span<float> distances) {
+std::span<const float> ConfidentDistance::complete(std::span<const float> distances,
+                                                   std::uint64_t included) {
   const std::size_t n = n_;
-  const std::size_t pairs = weight_.size();
+  const auto in_map = [included](std::size_t k) { return ((included >> k) & 1U) != 0; };
+  std::size_t pairs = 0;
   std::size_t missing = 0;
-  for (const float w : weight_) missing += w > 0.0f ? 0U : 1U;
-  if (missing == 0 || missing == pairs) return 0;
+  for (std::size_t j = 1; j < n; ++j) {
+    if (!in_map(j)) continue;
+    for (std::size_t i = 0; i < j; ++i) {
+      if (!in_map(i)) continue;
+      ++pairs;
+      missing += weight_[pair_index(i, j)] > 0.0f ? 0U : 1U;
+    }
+  }
+  if (missing == 0 || missing == pairs) return distances;
   constexpr float kNone = 3.0e38f;
   float largest = 0.0f;
   for (std::size_t i = 0; i < n; ++i) {
     path_[i * n + i] = 0.0f;
     for (std::size_t j = i + 1; j < n; ++j) {
-      const std::size_t k = pair_index(i, j);
-      const float d = weight_[k] > 0.0f ? sum_[k] / weight_[k] : kNone;
-      if (d < kNone) largest = d > largest ? d : largest;
+      const bool known = weight_[pair_index(i, j)] > 0.0f;
+      const bool relax = in_map(i) && in_map(j);
+      const float d = !relax ? distances[i * n + j] : (known ? distances[i * n + j] : kNone);
+      if (relax && known) largest = d > largest ? d : largest;
       path_[i * n + j] = d;
       path_[j * n + i] = d;
     }
   }
+  // Shortest paths through the sensors in the map only, over the pairs with evidence.
   for (std::size_t k = 0; k < n; ++k) {
+    if (!in_map(k)) continue;
     for (std::size_t i = 0; i < n; ++i) {
+      if (!in_map(i)) continue;
       const float ik = path_[i * n + k];
       if (ik >= kNone) continue;
       for (std::size_t j = 0; j < n; ++j) {
+        if (!in_map(j)) continue;
         const float via = ik + path_[k * n + j];
         if (via < path_[i * n + j]) path_[i * n + j] = via;
       }
     }
   }
+  // Pairs with evidence keep their own distance; only the missing ones take the path.
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) {
-      if (weight_[pair_index(i, j)] > 0.0f) continue;
-      const float d = path_[i * n + j] < kNone ? path_[i * n + j] : largest;
-      distances[i * n + j] = d;
-      distances[j * n + i] = d;
+      float d = distances[i * n + j];
+      if (in_map(i) && in_map(j) && !(weight_[pair_index(i, j)] > 0.0f)) {
+        d = path_[i * n + j] < kNone ? path_[i * n + j] : largest;
+      }
+      path_[i * n + j] = d;
+      path_[j * n + i] = d;
     }
   }
-  return missing;
+  completed_ += missing;
+  return path_;
 }
 
 }  // namespace bodyschema::dsp

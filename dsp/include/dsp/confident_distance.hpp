@@ -1,5 +1,5 @@
-// Confident TDOA: which correlation peaks are delays, and a distance matrix weighted by
-// them (beyond the paper; issue 7; EstimatorConfig::tdoa = TdoaRule::confident).
+// ConfidentDistance: which correlation peaks are delays, and a distance matrix weighted
+// by them (beyond the paper; issue 7; EstimatorConfig::tdoa = TdoaRule::confident).
 //
 // The paper's eq. 7 folds every argmax into F-hat with the same weight. Two things go
 // wrong with that:
@@ -10,7 +10,10 @@
 //     interior local maximum with a dip of at least kAmbiguityDip between it and the
 //     maximum); when one reaches kAmbiguityRatio of the maximum the delay is known only
 //     modulo the period, and the peak nearest d = 0 is taken (the short way round, the
-//     smallest delay the data allow), with its confidence times kAmbiguityWeight.
+//     smallest delay the data allow), with its confidence times kAmbiguityWeight. Near-
+//     equal peaks also occur without periodic motion (I-a (c): 5 % of evaluations at
+//     kAmbiguityRatio 0.98, 26 % at 0.9); resolving those toward 0 shortens the pair, so
+//     the ratio is set close to 1, where periodic motion puts it.
 //   - Windows with no delay in them (nothing swept across the body): the argmax is
 //     about uniform on [-T, T] and pulls every distance toward T / 2. Their curves are
 //     flat: the peak hardly stands above the curve's own mean. The confidence of an
@@ -28,9 +31,13 @@
 // With c = 1 always this is eq. 7 divided by 1 - (1 - lambda)^k, the same factor for
 // every pair, and MDS ignores scale: the paper's map, in lag samples from the first
 // evaluation. With varying c no pair is pulled toward F(0) = 0 for having fewer
-// confident evaluations: each D_ij is its own weighted mean. A pair with W_ij = 0 has no
-// distance at all yet (partial data): complete() fills it in by the shortest path
-// through the pairs that have one (Floyd-Warshall, as MDS-MAP does).
+// confident evaluations: each D_ij is its own weighted mean. Two differences from eq. 7
+// follow: the forgetting rate is lambda c, not lambda (an evaluation of confidence 0.3
+// moves the mean 0.3 as far), and EstimatorConfig::initial_distance is not used (a pair
+// without evidence has no distance, not F(0)). Such a pair (W_ij = 0: never evaluated,
+// or only with flat curves) gets, for MDS, the shortest path through the pairs that
+// have one, among the sensors in the map (Floyd-Warshall, as MDS-MAP does); in
+// practice that is the first map, made before every pair was evaluated once.
 //
 // Measured (docs/REPRODUCTION.md, 10 seeds): I-a (a) at 1.2 rad/s, where the paper's
 // rule collapses (Procrustes 1.00), 0.0002; I-a (c) 0.115 at 8,000 steps against 0.120.
@@ -49,16 +56,16 @@
 
 namespace bodyschema::dsp {
 
-inline constexpr float kAmbiguityRatio = 0.9f;   ///< a second peak this high: ambiguous
-inline constexpr float kAmbiguityDip = 0.1f;     ///< R must dip this much between peaks
-inline constexpr float kAmbiguityWeight = 0.25f; ///< confidence factor of ambiguous ones
+inline constexpr float kAmbiguityRatio = 0.98f;   ///< a second peak this high: ambiguous
+inline constexpr float kAmbiguityDip = 0.1f;      ///< R must dip this much between peaks
+inline constexpr float kAmbiguityWeight = 0.25f;  ///< confidence factor of ambiguous ones
 
 struct PeakAssessment {
-  std::size_t lag = 0;     ///< index (d + T) of the chosen peak
-  bool interior = false;   ///< the chosen peak is not at d = +-T
-  bool ambiguous = false;  ///< another separated peak reaches `ratio` of the maximum
-  float value = 0.0f;      ///< R at the chosen peak
-  float offset = 0.0f;     ///< sub-sample position of the chosen peak, in [-0.5, 0.5] lags
+  std::size_t index = 0;    ///< index (d + T) of the chosen peak into R
+  bool interior = false;    ///< the chosen peak is not at d = +-T
+  bool ambiguous = false;   ///< another separated peak reaches `ratio` of the maximum
+  float value = 0.0f;       ///< R at the chosen peak
+  float offset_lags = 0.0f; ///< sub-sample position of the chosen peak, in [-0.5, 0.5]
 };
 
 /// Looks at R(d) (index d + T, 2T + 1 values) whose maximum is at index `best`.
@@ -66,19 +73,21 @@ struct PeakAssessment {
 /// `dip` below R(m) somewhere between `best` and m: a bump on the flank of the main
 /// peak is not a second peak. When secondary peaks reach `ratio` R(best) (R(best) > 0)
 /// the curve is ambiguous and the peak nearest d = 0 among them and the maximum is
-/// chosen (ties: the negative d).
+/// chosen (ties: the negative d). `best` out of range: index `best`, value 0, nothing
+/// else set.
 PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip, float ratio);
 
 struct ConfidentTdoa {
-  float magnitude = 0.0f;   ///< |d + offset| of the chosen peak, lag samples
-  float confidence = 0.0f;  ///< c in [0, 1]; 0: no evidence
-  std::int16_t lag = 0;     ///< d of the chosen peak (sign as eq. 3)
+  float magnitude_lags = 0.0f;  ///< |d + offset| of the chosen peak
+  float confidence = 0.0f;      ///< c in [0, 1]; 0: no evidence (also for bad input)
+  std::int16_t lag = 0;         ///< d of the chosen peak (sign as eq. 3)
   bool ambiguous = false;
 };
 
-/// The rule above for one evaluation: `r` its curve, `tdoa` its argmax (eq. 3) and
-/// `mean` its eq. 8 mean.
-ConfidentTdoa confident_tdoa(std::span<const float> r, std::int16_t tdoa, float mean);
+/// The rule above for one evaluation: `r` its curve R(d) at index d + T (at least
+/// 2T + 1 values), `tdoa` its argmax (eq. 3) and `mean` its eq. 8 mean.
+ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std::int16_t tdoa,
+                             float mean);
 
 class ConfidentDistance {
  public:
@@ -88,9 +97,9 @@ class ConfidentDistance {
 
   bool init(std::size_t sensors, float learning_rate, Arena& arena);
 
-  /// Folds |TDOA| = magnitude with confidence c > 0 into pair (i, j) and returns the
-  /// pair's new D_ij. c <= 0 changes nothing and returns the current D_ij.
-  float update(std::size_t i, std::size_t j, float magnitude, float c);
+  /// Folds one evaluation of pair (i, j), i != j, into its weighted mean and returns the
+  /// pair's D_ij (unchanged when t.confidence <= 0; 0 while the pair has no evidence).
+  float fold(std::size_t i, std::size_t j, const ConfidentTdoa& t);
 
   /// D_ij (0 while the pair has no evidence).
   [[nodiscard]] float distance(std::size_t i, std::size_t j) const;
@@ -99,12 +108,16 @@ class ConfidentDistance {
     return weight_[index(i, j)];
   }
 
-  /// Partial data: the entries of `distances` (n x n, symmetric: the matrix MDS reads)
-  /// of pairs with no evidence are replaced by the shortest path through the graph of
-  /// the pairs with evidence, or by the largest distance when no path exists. Returns
-  /// the number of pairs completed (0 without touching anything when every pair has
-  /// evidence, or none has).
-  std::size_t complete(std::span<float> distances);
+  /// The matrix MDS should read: `distances` itself (n x n, symmetric) when every pair
+  /// of sensors in `included` (bit k: sensor k is in the map) has evidence or none has;
+  /// otherwise a copy in the scratch where those pairs without evidence hold the
+  /// shortest path through the ones with evidence (or the largest distance when no path
+  /// exists). `distances` is never written.
+  std::span<const float> complete(std::span<const float> distances, std::uint64_t included);
+
+  /// Evaluations whose curve was ambiguous, and pair distances completed, so far.
+  [[nodiscard]] std::uint64_t ambiguous_count() const { return ambiguous_; }
+  [[nodiscard]] std::uint64_t completed_count() const { return completed_; }
 
  private:
   [[nodiscard]] static std::size_t index(std::size_t i, std::size_t j) {
@@ -114,6 +127,8 @@ class ConfidentDistance {
   std::span<float> sum_{};
   std::span<float> weight_{};
   std::span<float> path_{};
+  std::uint64_t ambiguous_ = 0;
+  std::uint64_t completed_ = 0;
   std::size_t n_ = 0;
   float rate_ = 0.0f;
 };

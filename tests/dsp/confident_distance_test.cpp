@@ -1,0 +1,323 @@
+// ConfidentDistance (dsp/confident_distance.hpp): ambiguous peaks, sub-sample position,
+// confidence, the weighted distance and its completion through the graph (MDS-MAP).
+#include "dsp/confident_distance.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#include "dsp/body_schema_estimator.hpp"
+#include "dsp/incremental_map.hpp"
+#include "support/signals.hpp"
+
+namespace bodyschema::dsp {
+namespace {
+
+constexpr std::size_t kT = 50;
+constexpr std::size_t kLags = 2 * kT + 1;
+
+// A curve of Gaussian bumps (centre d, height, width in lags) on a floor.
+std::vector<float> bumps(std::initializer_list<std::array<double, 3>> peaks, double floor = 0.0) {
+  std::vector<float> r(kLags);
+  for (std::size_t l = 0; l < kLags; ++l) {
+    const double d = static_cast<double>(l) - static_cast<double>(kT);
+    double v = floor;
+    for (const auto& p : peaks) v += p[1] * std::exp(-0.5 * (d - p[0]) * (d - p[0]) / (p[2] * p[2]));
+    r[l] = static_cast<float>(v);
+  }
+  return r;
+}
+
+std::size_t argmax(const std::vector<float>& r) {
+  std::size_t best = 0;
+  for (std::size_t l = 1; l < r.size(); ++l) best = r[l] > r[best] ? l : best;
+  return best;
+}
+
+TEST(AssessPeak, OnePeakIsNotAmbiguousAndItsSubSamplePositionIsFound) {
+  // A parabola is fitted exactly: R(d) = 0.9 - (d - 7.3)^2 / 400 has its top at 7.3.
+  std::vector<float> r(kLags);
+  for (std::size_t l = 0; l < kLags; ++l) {
+    const double d = static_cast<double>(l) - static_cast<double>(kT);
+    r[l] = static_cast<float>(0.9 - (d - 7.3) * (d - 7.3) / 400.0);
+  }
+  const PeakAssessment a = assess_peak(r, argmax(r), kAmbiguityDip, kAmbiguityRatio);
+  EXPECT_FALSE(a.ambiguous);
+  EXPECT_TRUE(a.interior);
+  EXPECT_EQ(a.index, kT + 7);
+  EXPECT_NEAR(a.offset_lags, 0.3f, 1e-3f);
+}
+
+TEST(AssessPeak, TwoNearEqualSeparatedPeaksAreAmbiguousAndTheOneNearestZeroIsChosen) {
+  // Periodic motion: the delay is 12 or 12 - 60 = -48; the maximum is at -48.
+  const auto r = bumps({{{-48.0, 0.80, 4.0}}, {{12.0, 0.79, 4.0}}});
+  const std::size_t best = argmax(r);
+  ASSERT_EQ(best, kT - 48);
+  const PeakAssessment a = assess_peak(r, best, kAmbiguityDip, kAmbiguityRatio);
+  EXPECT_TRUE(a.ambiguous);
+  EXPECT_EQ(a.index, kT + 12);
+  EXPECT_NEAR(a.value, 0.79f, 1e-3f);
+}
+
+TEST(AssessPeak, ALowerSecondPeakOrABumpOnTheFlankIsNotAmbiguous) {
+  const auto lower = bumps({{{-20.0, 0.80, 4.0}}, {{25.0, 0.50, 4.0}}});
+  EXPECT_FALSE(assess_peak(lower, argmax(lower), kAmbiguityDip, kAmbiguityRatio).ambiguous);
+  // Two maxima 3 lags apart on one broad hump: R never dips by kAmbiguityDip between them.
+  const auto flank = bumps({{{0.0, 0.60, 10.0}}, {{4.0, 0.2, 1.5}}});
+  const PeakAssessment a = assess_peak(flank, argmax(flank), kAmbiguityDip, kAmbiguityRatio);
+  EXPECT_FALSE(a.ambiguous);
+}
+
+// The definition, written directly (O(n^2)): for the fast scan to be checked against.
+PeakAssessment reference_assess(const std::vector<float>& r, std::size_t best, float dip,
+                                float ratio) {
+  PeakAssessment out;
+  const std::size_t n = r.size();
+  const std::size_t centre = n / 2;
+  out.index = best;
+  out.value = r[best];
+  const float floor = r[best] > 0.0f ? ratio * r[best] : r[best];
+  auto from_zero = [&](std::size_t l) { return l > centre ? l - centre : centre - l; };
+  for (std::size_t m = 1; m + 1 < n; ++m) {
+    if (m == best || r[m] < floor || !(r[m] >= r[m - 1] && r[m] > r[m + 1])) continue;
+    float valley = r[m];
+    for (std::size_t l = (m < best ? m : best + 1); l <= (m < best ? best - 1 : m); ++l)
+      valley = r[l] < valley ? r[l] : valley;
+    if (r[m] - valley < dip) continue;
+    out.ambiguous = true;
+    if (from_zero(m) < from_zero(out.index) ||
+        (from_zero(m) == from_zero(out.index) && m < out.index)) {
+      out.index = m;
+      out.value = r[m];
+    }
+  }
+  return out;
+}
+
+TEST(AssessPeak, AgreesWithTheDefinitionOnRandomCurves) {
+  std::uint64_t state = 12345;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  // T = 1, 2, 4, 8 (block edges), 50 and 200.
+  for (const std::size_t lags : {3U, 5U, 9U, 17U, 101U, 401U}) {
+    int ambiguous = 0;
+    for (int trial = 0; trial < 1500; ++trial) {
+      // Smoothed random walks mixed with periodic waves.
+      std::vector<float> r(lags);
+      double x = 0.0, v = 0.0;
+      const double period = (3.0 + 0.7 * static_cast<double>(lags)) * (0.2 + uniform());
+      const double mix = uniform();
+      for (std::size_t l = 0; l < lags; ++l) {
+        v = 0.8 * v + (uniform() - 0.5) * 0.2;
+        x += v;
+        const double wave = std::cos(6.283185307 * static_cast<double>(l) / period);
+        r[l] = static_cast<float>(mix * wave + (1.0 - mix) * std::tanh(x));
+      }
+      const std::size_t best = argmax(r);
+      for (const float ratio : {kAmbiguityRatio, 0.8f}) {
+        const PeakAssessment a = assess_peak(r, best, kAmbiguityDip, ratio);
+        const PeakAssessment b = reference_assess(r, best, kAmbiguityDip, ratio);
+        ASSERT_EQ(a.ambiguous, b.ambiguous) << lags << " " << trial;
+        ASSERT_EQ(a.index, b.index) << lags << " " << trial;
+        ASSERT_EQ(a.value, b.value) << lags << " " << trial;
+        ambiguous += a.ambiguous ? 1 : 0;
+      }
+    }
+    if (lags >= 17) {  // both kinds were exercised
+      EXPECT_GT(ambiguous, 100) << lags;
+      EXPECT_LT(ambiguous, 2900) << lags;
+    }
+  }
+}
+
+TEST(AssessPeak, BadInputGivesNoEvidence) {
+  const auto one = bumps({{{-9.0, 0.7, 3.0}}}, 0.1);
+  // The argmax out of [-T, T], or a curve shorter than 2T + 1: confidence 0.
+  EXPECT_EQ(confident_tdoa(one, kT, static_cast<std::int16_t>(kT + 1), 0.0f).confidence, 0.0f);
+  EXPECT_EQ(confident_tdoa(one, kT, static_cast<std::int16_t>(-static_cast<int>(kT) - 1), 0.0f)
+                .confidence,
+            0.0f);
+  EXPECT_EQ(confident_tdoa(std::span<const float>(one).first(kLags - 1), kT, 0, 0.0f).confidence,
+            0.0f);
+  // A longer buffer (the padded scratch) is read only up to 2T + 1.
+  std::vector<float> padded = one;
+  padded.resize(kLags + 7, 5.0f);
+  EXPECT_EQ(confident_tdoa(padded, kT, -9, 0.1f).lag, -9);
+  // One lag: its value, no neighbours.
+  const std::vector<float> single{-0.4f};
+  const PeakAssessment a = assess_peak(single, 0, kAmbiguityDip, kAmbiguityRatio);
+  EXPECT_EQ(a.value, -0.4f);
+  EXPECT_FALSE(a.interior);
+}
+
+TEST(AssessPeak, AMaximumOnTheEdgeIsNotInterior) {
+  std::vector<float> r(kLags);
+  for (std::size_t l = 0; l < kLags; ++l) r[l] = static_cast<float>(l) / static_cast<float>(kLags);
+  const PeakAssessment a = assess_peak(r, kLags - 1, kAmbiguityDip, kAmbiguityRatio);
+  EXPECT_FALSE(a.interior);
+  EXPECT_EQ(a.offset_lags, 0.0f);
+}
+
+TEST(ConfidentTdoa, ConfidenceIsTheProminenceOverTheMeanAndAmbiguityCostsAFactor) {
+  const auto one = bumps({{{-9.0, 0.7, 3.0}}}, 0.1);
+  float mean = 0.0f;
+  for (const float v : one) mean += v;
+  mean /= static_cast<float>(one.size());
+  const ConfidentTdoa t = confident_tdoa(one, kT, static_cast<std::int16_t>(-9), mean);
+  EXPECT_EQ(t.lag, -9);
+  EXPECT_FALSE(t.ambiguous);
+  EXPECT_NEAR(t.confidence, 0.8f - mean, 1e-3f);
+  EXPECT_NEAR(t.magnitude_lags, 9.0f, 1e-3f);
+
+  const auto two = bumps({{{-48.0, 0.80, 4.0}}, {{12.0, 0.79, 4.0}}});
+  const ConfidentTdoa u = confident_tdoa(two, kT, static_cast<std::int16_t>(-48), 0.05f);
+  EXPECT_TRUE(u.ambiguous);
+  EXPECT_EQ(u.lag, 12);
+  EXPECT_NEAR(u.confidence, kAmbiguityWeight * (0.79f - 0.05f), 1e-3f);
+
+  // A flat curve (peak at its mean) carries no evidence.
+  const std::vector<float> flat(kLags, 0.3f);
+  EXPECT_EQ(confident_tdoa(flat, kT, 0, 0.3f).confidence, 0.0f);
+}
+
+ConfidentTdoa at(float magnitude, float confidence) {
+  ConfidentTdoa t;
+  t.magnitude_lags = magnitude;
+  t.confidence = confidence;
+  return t;
+}
+
+struct Distances {
+  alignas(kArenaAlignment) std::array<std::byte, 4096> memory{};
+  Arena arena{std::span<std::byte>(memory)};
+  ConfidentDistance d;
+  explicit Distances(std::size_t n, float rate) { EXPECT_TRUE(d.init(n, rate, arena)); }
+};
+
+TEST(ConfidentDistance, WithFullConfidenceItIsEquationSevenRescaled) {
+  // Eq. 7 from F(0) = 0 and the confident form differ by 1 - (1 - lambda)^k, the same
+  // for every pair: MDS sees the same map.
+  Distances c(3, 0.01f);
+  IncrementalMap map;
+  alignas(kArenaAlignment) std::array<std::byte, 1024> memory{};
+  Arena arena{std::span<std::byte>(memory)};
+  ASSERT_TRUE(map.init(3, 0.01f, 0.0f, 0.0f, arena));
+  double scale = 1.0;
+  for (int k = 1; k <= 300; ++k) {
+    const auto tdoa = static_cast<std::int16_t>((k * 7) % 23 - 11);
+    map.update(0, 1, tdoa, 0.0f);
+    const float d = c.d.fold(0, 1, at(static_cast<float>(tdoa < 0 ? -tdoa : tdoa), 1.0f));
+    scale *= 0.99;
+    EXPECT_NEAR(d * (1.0 - scale), map.distance(0, 1), 1e-4 * (1.0 + d)) << k;
+  }
+}
+
+TEST(ConfidentDistance, LowConfidenceReadingsCountLessAndNoPairIsPulledTowardZero) {
+  Distances c(3, 0.001f);
+  for (int k = 0; k < 50; ++k) {
+    c.d.fold(0, 1, at(10.0f, 1.0f));   // confident: 10
+    c.d.fold(0, 1, at(40.0f, 0.1f));   // hardly: 40
+    c.d.fold(1, 2, at(30.0f, 0.05f));  // a pair seen only with low confidence
+  }
+  EXPECT_NEAR(c.d.distance(0, 1), (10.0f + 0.1f * 40.0f) / 1.1f, 0.05f);
+  EXPECT_NEAR(c.d.distance(2, 1), 30.0f, 1e-3f);  // its own mean, not shrunk
+  EXPECT_EQ(c.d.distance(0, 2), 0.0f);
+  EXPECT_EQ(c.d.evidence(0, 2), 0.0f);
+  EXPECT_GT(c.d.evidence(0, 1), c.d.evidence(1, 2));
+  // c <= 0 changes nothing.
+  const float before = c.d.distance(0, 1);
+  EXPECT_EQ(c.d.fold(0, 1, at(90.0f, 0.0f)), before);
+}
+
+TEST(ConfidentDistance, PairsWithoutEvidenceAreCompletedByTheShortestPath) {
+  // A chain 0 - 1 - 2 - 3 (4 apart each) plus 0 - 3 directly at 9; 0-2 and 1-3 unseen.
+  Distances c(5, 0.5f);
+  c.d.fold(0, 1, at(4.0f, 1.0f));
+  c.d.fold(1, 2, at(4.0f, 1.0f));
+  c.d.fold(2, 3, at(4.0f, 1.0f));
+  c.d.fold(0, 3, at(9.0f, 1.0f));  // sensor 4 is linked to nobody
+  std::vector<float> m(25, 0.0f);
+  for (std::size_t i = 0; i < 5; ++i)
+    for (std::size_t j = 0; j < 5; ++j) m[i * 5 + j] = i == j ? 0.0f : c.d.distance(i, j);
+  const std::uint64_t all = 0x1F;
+  const std::span<const float> done = c.d.complete(m, all);
+  EXPECT_NE(done.data(), m.data());
+  EXPECT_EQ(c.d.completed_count(), 10U - 4U);
+  EXPECT_FLOAT_EQ(done[0 * 5 + 2], 8.0f);
+  EXPECT_FLOAT_EQ(done[2 * 5 + 0], 8.0f);
+  EXPECT_FLOAT_EQ(done[1 * 5 + 3], 8.0f);
+  EXPECT_FLOAT_EQ(done[0 * 5 + 4], 9.0f);  // no path: the largest distance
+  EXPECT_FLOAT_EQ(done[0 * 5 + 1], 4.0f);  // pairs with evidence keep theirs
+  EXPECT_FLOAT_EQ(done[0 * 5 + 3], 9.0f);
+  EXPECT_EQ(m[0 * 5 + 2], 0.0f);           // the input is not written
+
+  // Sensor 4 left out of the map (dead): only 0-2 and 1-3 are missing, and sensor 4's
+  // entries are passed through.
+  const std::span<const float> without = c.d.complete(m, 0x0F);
+  EXPECT_EQ(c.d.completed_count(), 6U + 2U);
+  EXPECT_FLOAT_EQ(without[0 * 5 + 2], 8.0f);
+  EXPECT_EQ(without[0 * 5 + 4], 0.0f);
+
+  // Every pair in the map seen: the input itself, nothing counted.
+  Distances full(3, 0.5f);
+  full.d.fold(0, 1, at(1.0f, 1.0f));
+  full.d.fold(0, 2, at(1.0f, 1.0f));
+  full.d.fold(1, 2, at(1.0f, 1.0f));
+  std::vector<float> n(9, 1.0f);
+  EXPECT_EQ(full.d.complete(n, 0x7).data(), n.data());
+  EXPECT_EQ(full.d.completed_count(), 0U);
+  // Only sensors 0 and 1 in the map, and their pair seen: nothing to complete either.
+  Distances part(3, 0.5f);
+  part.d.fold(0, 1, at(1.0f, 1.0f));
+  EXPECT_EQ(part.d.complete(n, 0x3).data(), n.data());
+}
+
+// The estimator with TdoaRule::confident: known delays give D_ij = |delay_i - delay_j|
+// in lag samples (no start-up scale), the raw TDOA keeps eq. 3's sign, and a dead sensor
+// stays out of the map without its pairs being given distances in F-hat.
+TEST(ConfidentEstimator, RecoversKnownDelaysAndLeavesADeadSensorAlone) {
+  EstimatorConfig c;
+  c.sensor_count = 5;
+  c.window = 60;
+  c.max_lag = 20;
+  c.tdoa = TdoaRule::confident;
+  c.similarity = Similarity::paper_mean;
+  c.learning_rate = 0.01f;
+  std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + kArenaAlignment);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(kArenaAlignment, BodySchemaEstimator::required_bytes(c), p, space);
+  BodySchemaEstimator est;
+  ASSERT_EQ(est.init(c, {static_cast<std::byte*>(p), BodySchemaEstimator::required_bytes(c)}),
+            Status::ok);
+  ASSERT_NE(est.confident(), nullptr);
+  const int delay[5] = {0, 3, 7, 12, 0};  // sensor 4 is dead
+  const auto base = test::band_limited_noise(6000, 0.9, 3);
+  for (std::size_t s = 20; s < 5000; ++s) {
+    std::array<std::uint16_t, 5> f{};
+    for (std::size_t k = 0; k < 4; ++k)
+      f[k] = test::to_code(2048.0 + 700.0 * base[s - static_cast<std::size_t>(delay[k])]);
+    f[4] = 100;
+    est.push(f);
+  }
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t j = i + 1; j < 4; ++j) {
+      EXPECT_NEAR(est.distance(i, j), static_cast<float>(std::abs(delay[i] - delay[j])), 0.3f)
+          << i << "-" << j;
+      // Sensor j lags i by delay[j] - delay[i]: x_i(t) matches x_j(t + ...), so eq. 3's
+      // tdoa(i, j) = delay[i] - delay[j] (negative: j saw it later).
+      EXPECT_EQ(est.last_tdoa(i, j), delay[i] - delay[j]) << i << "-" << j;
+    }
+    EXPECT_EQ(est.distance(i, 4), 0.0f);  // no evidence, and F-hat is not made up
+  }
+  EXPECT_EQ(est.excluded_sensors(), std::uint64_t{1} << 4);
+  EXPECT_EQ(est.confident()->completed_count(), 0U);  // nothing missing among 0-3
+}
+
+}  // namespace
+}  // namespace bodyschema::dsp
