@@ -116,12 +116,20 @@ std::size_t Clustering::update(std::span<const float> similarity, float epsilon,
     label_taken_[chosen] = 1;
     root_label_[pick] = chosen;
   }
-  if (updated_) {
+  // The new labels; an unchanged partition (the common case) has no events to look for:
+  // every old cluster keeps one new label and every new cluster one old label. (votes_,
+  // majority_label's scratch, holds them meanwhile.)
+  bool changed = false;
+  for (std::size_t i = 0; i < n_; ++i) {
+    votes_[i] = root_label_[find(static_cast<std::uint8_t>(i))];
+    changed = changed || votes_[i] != labels_[i];
+  }
+  if (updated_ && changed) {
     record_events(sample);
   }
   updated_ = true;
   for (std::size_t i = 0; i < n_; ++i) {
-    labels_[i] = root_label_[find(static_cast<std::uint8_t>(i))];
+    labels_[i] = static_cast<std::uint8_t>(votes_[i]);
   }
   return count_;
 }

@@ -243,6 +243,24 @@ inline std::int32_t top16(float v) {
   return static_cast<std::int16_t>(std::bit_cast<std::uint32_t>(v) >> 16U);
 }
 
+// The top halves of two words side by side: a's in the low half, b's in the high one.
+[[gnu::always_inline]] inline std::uint32_t top_halves(std::uint32_t a, std::uint32_t b) {
+  std::uint32_t v;
+  __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(v) : "r"(b), "r"(a));
+  return v;
+}
+
+// Per 16-bit half, the smaller as unsigned (USUB16 sets GE where a >= b, SEL takes b there).
+[[gnu::always_inline]] inline std::uint32_t min_halves(std::uint32_t a, std::uint32_t b) {
+  std::uint32_t d;
+  std::uint32_t m;
+  __asm__("usub16 %0, %2, %3\n\tsel %1, %3, %2" : "=&r"(d), "=r"(m) : "r"(a), "r"(b) : "cc");
+  return m;
+}
+
+// R's bit patterns, read in place.
+using AliasedWord [[gnu::may_alias]] = std::uint32_t;
+
 constexpr std::size_t kArmChunkBlocks = 32;  // block maxima kept on the stack at a time
 
 CurvePeak curve_armv7em(const CurveInput& in, float* r) {
@@ -314,34 +332,37 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
   }
   if (run16 < 0) {
     // Every R is negative (or -0): the largest is the smallest magnitude, i.e. the
-    // smallest bit pattern as unsigned, and equal values have equal patterns. The least
-    // pattern first (a plain minimum, 4 lags a step), then the lag nearest the centre
-    // that has it, the lower one first (lags is odd: 2T + 1).
+    // smallest bit pattern as unsigned, and equal values have equal patterns. Per block of
+    // 8 lags the least top half (two lags per USUB16 + SEL); a block whose least top half
+    // is at most the least so far is compared exactly (the least pattern, nearest the
+    // centre, the lower lag first), and a smaller top half drops what was compared before.
     const auto bits = [r](std::size_t at) { return std::bit_cast<std::uint32_t>(r[at]); };
-    std::uint32_t least[4] = {~0U, ~0U, ~0U, ~0U};
+    std::uint32_t run = 0xFFFFU;
+    std::uint32_t best = ~0U;  // no R has this pattern (a NaN)
+    const auto exact = [&](std::size_t begin, std::size_t end) {
+      for (std::size_t l = begin; l < end; ++l) {
+        const std::uint32_t b = bits(l);
+        if (b < best || (b == best && distance(l) < distance(best_l))) {
+          best = b;
+          best_l = l;
+        }
+      }
+    };
     std::size_t l = 0;
-    for (; l + 4 <= lags; l += 4) {
-#pragma GCC unroll 4
-      for (std::size_t k = 0; k < 4; ++k) {
-        least[k] = bits(l + k) < least[k] ? bits(l + k) : least[k];
+    for (; l + 8 <= lags; l += 8) {
+      const AliasedWord* w = reinterpret_cast<const AliasedWord*>(r + l);
+      const std::uint32_t m4 = min_halves(min_halves(top_halves(w[0], w[1]), top_halves(w[2], w[3])),
+                                          min_halves(top_halves(w[4], w[5]), top_halves(w[6], w[7])));
+      const std::uint32_t m = min_halves(m4, m4 >> 16U) & 0xFFFFU;
+      if (m <= run) {
+        if (m < run) {
+          run = m;
+          best = ~0U;
+        }
+        exact(l, l + 8);
       }
     }
-    for (; l < lags; ++l) {
-      least[0] = bits(l) < least[0] ? bits(l) : least[0];
-    }
-    const std::uint32_t a = least[0] < least[1] ? least[0] : least[1];
-    const std::uint32_t b = least[2] < least[3] ? least[2] : least[3];
-    const std::uint32_t m = a < b ? a : b;
-    for (std::size_t delta = 0; delta <= centre; ++delta) {
-      if (bits(centre - delta) == m) {
-        best_l = centre - delta;
-        break;
-      }
-      if (bits(centre + delta) == m) {
-        best_l = centre + delta;
-        break;
-      }
-    }
+    exact(l, lags);  // the lags past the last block, always compared exactly
   } else if (run16 == 0) {
     // The largest R is +0 or below 2^-126 (not seen in practice): compare as floats.
     float best = r[0];

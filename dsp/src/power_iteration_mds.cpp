@@ -14,6 +14,37 @@ float dot(const float* a, const float* b, std::size_t n) {
   return s;
 }
 
+// y[i] = dot(row i of b, v) for i < n, each row summed in increasing j from 0.0f exactly
+// as dot() does (so the same floats), four rows at a time so that each v[j] is loaded
+// once for four rows and the four sums stay in registers.
+void multiply(const float* b, const float* v, std::size_t n, float* y) {
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const float* r0 = b + i * n;
+    const float* r1 = r0 + n;
+    const float* r2 = r1 + n;
+    const float* r3 = r2 + n;
+    float s0 = 0.0f;
+    float s1 = 0.0f;
+    float s2 = 0.0f;
+    float s3 = 0.0f;
+    for (std::size_t j = 0; j < n; ++j) {
+      const float x = v[j];
+      s0 += r0[j] * x;
+      s1 += r1[j] * x;
+      s2 += r2[j] * x;
+      s3 += r3[j] * x;
+    }
+    y[i] = s0;
+    y[i + 1] = s1;
+    y[i + 2] = s2;
+    y[i + 3] = s3;
+  }
+  for (; i < n; ++i) {
+    y[i] = dot(b + i * n, v, n);
+  }
+}
+
 }  // namespace
 
 bool PowerIterationMds::init(std::size_t sensors, std::size_t dims, Arena& arena) {
@@ -131,8 +162,9 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
   float lambda = 0.0f;
   for (int pass = 0; pass < 2; ++pass) {
     for (std::size_t it = 0; it < max_iterations; ++it) {
+      multiply(b_.data(), v, n_, y);
       for (std::size_t i = 0; i < n_; ++i) {
-        y[i] = included(i) ? dot(b_.data() + i * n_, v, n_) + shift * v[i] : 0.0f;
+        y[i] = included(i) ? y[i] + shift * v[i] : 0.0f;
       }
       project_out_found(y);
       if (!normalise(y)) {
@@ -149,9 +181,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
         break;
       }
     }
-    for (std::size_t i = 0; i < n_; ++i) {
-      y[i] = dot(b_.data() + i * n_, v, n_);
-    }
+    multiply(b_.data(), v, n_, y);
     lambda = dot(v, y, n_);
     if (lambda >= 0.0f || shift != 0.0f) {
       break;
