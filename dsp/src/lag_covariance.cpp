@@ -51,7 +51,7 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   synced_ = arena.take<std::int64_t>(pairs);
   reference_sum_ = arena.take<std::int32_t>(config.sensors);
   reference_sq_sum_ = arena.take<std::int32_t>(config.sensors);
-  partner_raw_ = arena.take<std::int16_t>(depth);
+  partner_raw_ = arena.take<std::int16_t>(kPartnerRaw ? depth : 0);
   // 64-byte aligned (the arena gives 32): the AVX-512 kernel loads whole cache lines.
   const std::span<std::uint32_t> packed =
       arena.take<std::uint32_t>(packed_words(config) + 8 + packed_slack_words());
@@ -114,6 +114,9 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   pack_ = window_kernels.pack;
   pack_reference_ = window_kernels.pack_reference;
   stats_ = window_kernels.stats;
+  if (!kPartnerRaw && !window_kernels.stats_from_packed) {
+    return false;  // no raw copy to read (cannot happen: kPartnerRaw follows the kernels)
+  }
   copy_ = window_kernels.copy;
   partner_ = PartnerWindow{};
   return true;
@@ -181,26 +184,35 @@ const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_sta
   if (slide && kSlidePackedPartner) {
     // packed[m] = (x_j(u - m), x_j(u - m - w)): one new word in front.
     packed[0] = detail::pack16(history_.at(j, u), history_.at(j, u - w));
-  } else if (ring_sums_.empty() || !with_statistics) {
+  } else if (kPartnerRaw && (ring_sums_.empty() || !with_statistics)) {
     // raw[m] = x_j(u - m) for the whole ring, m < w + 2T + K, for the window statistics.
     history_.copy_newest_first(j, partner_raw_);
     pack_(packed, partner_raw_.data(), partner_raw_.data() + window_, packed_len);
   } else {
-    // The cache has the statistics: pack straight from the ring's two newest-first runs,
-    // in pieces where both x(u - m) and x(u - m - w) are contiguous.
+    // The cache has the statistics, or they read the packed words (!kPartnerRaw): pack
+    // straight from the ring's two newest-first runs, in pieces where both x(u - m) and
+    // x(u - m - w) are contiguous.
     const std::span<const std::int16_t> run = history_.run_back_from(j, u);
     const std::int16_t* ring = run.data() + run.size() - history_.depth();  // slot 0
     const auto at = [&](std::size_t m) {
       return m < run.size() ? run.data() + m : ring + (m - run.size());
     };
+    // Whole words for the catch-up's 2T + K (m + w stays inside the history) ...
+    const std::size_t catch_up_len = 2 * max_lag_ + every_;
+    const std::size_t whole = packed_len < catch_up_len ? packed_len : catch_up_len;
     const std::size_t cuts[4] = {0, run.size() > window_ ? run.size() - window_ : 0,
-                                 run.size(), packed_len};
+                                 run.size(), whole};
     for (std::size_t c = 0; c < 3; ++c) {
-      const std::size_t begin = cuts[c] < packed_len ? cuts[c] : packed_len;
-      const std::size_t end = cuts[c + 1] < packed_len ? cuts[c + 1] : packed_len;
+      const std::size_t begin = cuts[c] < whole ? cuts[c] : whole;
+      const std::size_t end = cuts[c + 1] < whole ? cuts[c + 1] : whole;
       if (begin < end) {
         pack_(packed + begin, at(begin), at(begin + window_), end - begin);
       }
+    }
+    // ... and past them (w > 2T + K, no raw copy) the low halves the first window's
+    // statistics read.
+    for (std::size_t m = whole; m < packed_len; ++m) {
+      packed[m] = detail::pack16(*at(m), 0);
     }
   }
   shifted_ready_ = false;

@@ -196,14 +196,22 @@ void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
   return fpscr;
 }
 
+// From the packed words alone (x[m] is the low half of packed[m], x[m + w] the high
+// half), so the partner needs no raw copy (kPartnerRaw); x is not read.
 std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
-                          std::int32_t* sq_sum0, const std::int16_t* x,
+                          std::int32_t* sq_sum0, const std::int16_t* /*x*/,
                           const std::uint32_t* packed, std::size_t lags, std::size_t window) {
+  const auto low = [packed](std::size_t m) -> std::int32_t {
+    return static_cast<std::int16_t>(packed[m] & 0xFFFFU);
+  };
+  const auto high = [packed](std::size_t m) -> std::int32_t {
+    return static_cast<std::int16_t>(packed[m] >> 16U);
+  };
   std::int32_t s = 0;
   std::int32_t q = 0;
   for (std::size_t m = 0; m < window; ++m) {
-    s += x[m];
-    q += x[m] * x[m];
+    s += low(m);
+    q += low(m) * low(m);
   }
   *sq_sum0 = q;
   const std::size_t blocks = lags / 8;
@@ -227,8 +235,8 @@ std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
     sums[l] = s;
     inv[l] = inverse_spread(w * q - std::int64_t{s} * s);
     flat += inv[l] == 0.0f ? 1U : 0U;
-    const std::int32_t in = x[l + window];
-    const std::int32_t out = x[l];
+    const std::int32_t in = high(l);
+    const std::int32_t out = low(l);
     s += in - out;
     q += in * in - out * out;
   }
@@ -482,7 +490,7 @@ WindowKernels window_kernels_for(Isa isa) {
       return {pack_scalar, pack_reference_scalar, stats_scalar, copy_scalar};
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
     case Isa::armv7em:
-      return {pack_armv7em, pack_reference_armv7em, stats_armv7em, copy_scalar};
+      return {pack_armv7em, pack_reference_armv7em, stats_armv7em, copy_scalar, true};
 #endif
 #if defined(__x86_64__)
     case Isa::avx2:

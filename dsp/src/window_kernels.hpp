@@ -25,8 +25,9 @@ namespace bodyschema::dsp::detail {
 using PackKernel = void (*)(std::uint32_t* packed, const std::int16_t* lo,
                             const std::int16_t* hi, std::size_t count);
 /// Returns the number of flat windows (spread <= 0, inv = 0). x holds lags - 1 + w
-/// samples; packed[l] = pack16(x[l], x[l + w]) for l < lags (the pack kernel's output,
-/// which a variant may read instead of x). exact (nullptr when unused) receives the sums
+/// samples; packed[l] = pack16(x[l], x[l + w]) for l < lags, and at least the low half
+/// x[l] for lags <= l < w (the pack kernel's output, which a variant may read instead of
+/// x: WindowKernels::stats_from_packed). exact (nullptr when unused) receives the sums
 /// as ExactSum; sq_sum0 receives Q(0).
 using StatsKernel = std::size_t (*)(std::int32_t* sums, ExactSum* exact, float* inv,
                                     std::int32_t* sq_sum0, const std::int16_t* x,
@@ -44,6 +45,8 @@ struct WindowKernels {
   PackKernel pack_reference = nullptr;
   StatsKernel stats = nullptr;
   CopyKernel copy = nullptr;
+  /// stats reads only `packed` (its raw samples argument may be nullptr).
+  bool stats_from_packed = false;
 };
 
 /// The variants for `isa` (members nullptr when this build or processor has none).

@@ -141,7 +141,7 @@ int check_curve() {
 }
 
 constexpr std::size_t kSamples = kLags - 1 + kWindow;
-std::array<std::int16_t, kSamples> g_x;
+std::array<std::int16_t, kSamples + 1> g_x;  // + 1: packing lag l reads x[l + w], l < lags
 std::array<std::uint32_t, kLags> g_packed;
 std::array<std::int32_t, kStride> g_sums_want;
 std::array<std::int32_t, kStride> g_sums_got;
@@ -162,12 +162,15 @@ int check_stats() {
           g_x[m] = static_cast<std::int16_t>(
               kind == 2 ? 2047 : (kind == 1 && m > n / 3 && m < n / 3 + window + 20) ? -7 : code());
         }
-        for (std::size_t m = 0; m < lags; ++m) {
+        // lags words, and at least w (the first window's samples, which the armv7em
+        // statistics read from the packed words).
+        const std::size_t words = lags > window ? lags : window;
+        for (std::size_t m = 0; m < words; ++m) {
           g_packed[m] = detail::pack16(g_x[m], g_x[m + window]);
         }
         std::array<std::uint32_t, kLags> packed_arm{};
-        arm.pack(packed_arm.data(), g_x.data(), g_x.data() + window, lags);
-        for (std::size_t m = 0; m < lags; ++m) {
+        arm.pack(packed_arm.data(), g_x.data(), g_x.data() + window, words);
+        for (std::size_t m = 0; m < words; ++m) {
           if (packed_arm[m] != g_packed[m]) return fail("pack: trial, word", trial, m);
         }
         std::int32_t q_want = 0;

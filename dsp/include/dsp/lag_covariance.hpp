@@ -32,7 +32,7 @@
 // Results are identical with and without it.
 //
 // Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
-// (w + 2T + K) 2 + (2T + K + 4) 4 + (Ls + 4) 16, with P = n(n-1)/2 pairs and Ls = 2T+1
+// (w + 2T + K) 2 (not on the Cortex-M4F: kPartnerRaw) + (2T + K + 4) 4 + (Ls + 4) 16, with P = n(n-1)/2 pairs and Ls = 2T+1
 // rounded up to 8 (the 4 extra slots let a partner slide; kPartnerSlack); the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
 // 26 KB at n 12, w 60, T 90, K 10).
 // required_bytes() is exact.
@@ -80,6 +80,14 @@ using ExactSum = std::int32_t;
 inline constexpr bool kSlidePackedPartner = false;
 #else
 inline constexpr bool kSlidePackedPartner = true;
+#endif
+
+/// The Cortex-M4F window statistics read the partner's packed words only; elsewhere they
+/// read a newest-first copy of its raw samples, kept for that (w + 2T + K samples).
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+inline constexpr bool kPartnerRaw = false;
+#else
+inline constexpr bool kPartnerRaw = true;
 #endif
 
 namespace detail {
@@ -157,7 +165,8 @@ class LagCovariance {
 
   /// Partner words kept: the packed samples, padded for the shifted rows' whole-line reads.
   [[nodiscard]] static constexpr std::size_t packed_words(const LagCovarianceConfig& c) {
-    return c.window_cache ? c.every + shifted_stride(c.max_lag) + 16 : packed_length(c);
+    const std::size_t rows = c.every + shifted_stride(c.max_lag) + 16;
+    return c.window_cache && rows > packed_length(c) ? rows : packed_length(c);
   }
 
   /// Words in front of the partner's packed words, for sliding them (see prepare_partner).
@@ -165,9 +174,11 @@ class LagCovariance {
     return kSlidePackedPartner ? kPartnerSlack : 0;
   }
 
-  /// Partner words a catch-up can read: 2T lags plus K pending samples.
+  /// Partner words packed: what a catch-up can read, 2T lags plus K pending samples; and
+  /// without the raw copy (kPartnerRaw) at least w, for the first window's statistics.
   [[nodiscard]] static constexpr std::size_t packed_length(const LagCovarianceConfig& c) {
-    return 2 * c.max_lag + c.every;
+    const std::size_t catch_up = 2 * c.max_lag + c.every;
+    return !kPartnerRaw && c.window > catch_up ? c.window : catch_up;
   }
 
   [[nodiscard]] static constexpr std::size_t required_bytes(const LagCovarianceConfig& c) {
@@ -178,7 +189,7 @@ class LagCovariance {
            arena_bytes<std::int32_t>(pairs * stride) +              // lag sums
            arena_bytes<std::int64_t>(pairs) +                       // per-pair reference time
            2 * arena_bytes<std::int32_t>(c.sensors) +               // reference-window sums
-           arena_bytes<std::int16_t>(depth) +                       // partner raw, newest first
+           arena_bytes<std::int16_t>(kPartnerRaw ? depth : 0) +     // partner raw, newest first
            arena_bytes<std::uint32_t>(packed_words(c) + 8 + packed_slack_words()) +  // partner
                                                                     // packed, 64-aligned
            arena_bytes<std::int32_t>(stride + kPartnerSlack) +      // partner window sums
