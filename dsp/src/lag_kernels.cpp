@@ -616,26 +616,33 @@ __attribute__((target(BODYSCHEMA_AVX512))) void build_shifted_avx512(std::uint32
 #define BODYSCHEMA_PAIR(SA, X0, X1, X2, X3, X4) \
   "vmov r12, lr, " SA "\n\t"                    \
   BODYSCHEMA_SMLAD4("r12", X0, X1, X2, X3) BODYSCHEMA_SMLAD4("lr", X1, X2, X3, X4)
-// After pair k the two oldest window words are free and take b[l + 2k + 5 ..] (r1 points
-// at b[l + 4] once the block's LDM has written back).
+// After pair k the two oldest window words are free and take b[l + 2k + 5 ..]: r1 points
+// at b[l + 5] when a block starts (its LDMDB takes b[l .. l + 4]), and the first of these
+// loads moves it on to b[l + 9], the next block's b[l' + 5] (l' = l + 4).
 #define BODYSCHEMA_PAIR0 BODYSCHEMA_PAIR("s0, s1", "r7", "r8", "r9", "r10", "r11")
-#define BODYSCHEMA_NEXT0 "ldrd r7, r8, [r1, #4]\n\t"
+#define BODYSCHEMA_NEXT0 "ldrd r7, r8, [r1], #16\n\t"
 #define BODYSCHEMA_PAIR1 BODYSCHEMA_PAIR("s2, s3", "r9", "r10", "r11", "r7", "r8")
-#define BODYSCHEMA_NEXT1 "ldrd r9, r10, [r1, #12]\n\t"
+#define BODYSCHEMA_NEXT1 "ldrd r9, r10, [r1, #-8]\n\t"
 #define BODYSCHEMA_PAIR2 BODYSCHEMA_PAIR("s4, s5", "r11", "r7", "r8", "r9", "r10")
-#define BODYSCHEMA_NEXT2 "ldrd r11, r7, [r1, #20]\n\t"
+#define BODYSCHEMA_NEXT2 "ldrd r11, r7, [r1]\n\t"
 #define BODYSCHEMA_PAIR3 BODYSCHEMA_PAIR("s6, s7", "r8", "r9", "r10", "r11", "r7")
-#define BODYSCHEMA_NEXT3 "ldrd r8, r9, [r1, #28]\n\t"
+#define BODYSCHEMA_NEXT3 "ldrd r8, r9, [r1, #8]\n\t"
 #define BODYSCHEMA_PAIR4 BODYSCHEMA_PAIR("s8, s9", "r10", "r11", "r7", "r8", "r9")
 
-// One block loop: r0 sums (4 per block), r1 b, r2 end of the sums, r3 a on entry.
+// One block: r0 sums (4 per block), r1 b + l + 5.
+#define BODYSCHEMA_LAG_BLOCK(PAIRS) \
+  "ldm r0, {r3-r6}\n\t"           \
+  "ldmdb r1, {r7-r11}\n\t" PAIRS  \
+  "stm r0!, {r3-r6}\n\t"
+// The block loop, two blocks per turn (an odd count enters at the second): r2 is the end
+// of the sums, r3 a on entry.
 #define BODYSCHEMA_LAG_PASS(LOAD_A, PAIRS)                        \
   __asm__ volatile(LOAD_A                                         \
-                   "1:\n\t"                                       \
-                   "ldm r0, {r3-r6}\n\t"                          \
-                   "ldm r1!, {r7-r10}\n\t"                        \
-                   "ldr r11, [r1]\n\t" PAIRS                      \
-                   "stm r0!, {r3-r6}\n\t"                         \
+                   "sub r4, r2, r0\n\t"                           \
+                   "tst r4, #16\n\t"                              \
+                   "bne 2f\n\t"                                   \
+                   "1:\n\t" BODYSCHEMA_LAG_BLOCK(PAIRS)            \
+                   "2:\n\t" BODYSCHEMA_LAG_BLOCK(PAIRS)            \
                    "cmp r0, r2\n\t"                               \
                    "bne 1b\n\t"                                   \
                    : "+r"(s), "+r"(bp), "+r"(ap)                  \
@@ -648,11 +655,11 @@ template <int kPairs>
 void lag_pass_armv7em(std::int32_t* sums, std::size_t blocks, const std::uint32_t* a,
                       const std::uint32_t* b) {
   register std::int32_t* s __asm__("r0") = sums;
-  register const std::uint32_t* bp __asm__("r1") = b;
+  register const std::uint32_t* bp __asm__("r1") = b + 5;
   register std::int32_t* end __asm__("r2") = sums + 4 * blocks;
   register const std::uint32_t* ap __asm__("r3") = a;
   if constexpr (kPairs == 1) {
-    BODYSCHEMA_LAG_PASS("vldm r3, {s0-s1}\n\t", BODYSCHEMA_PAIR0);
+    BODYSCHEMA_LAG_PASS("vldm r3, {s0-s1}\n\t", BODYSCHEMA_PAIR0 "add r1, r1, #16\n\t");
   } else if constexpr (kPairs == 2) {
     BODYSCHEMA_LAG_PASS("vldm r3, {s0-s3}\n\t", BODYSCHEMA_PAIR0 BODYSCHEMA_NEXT0 BODYSCHEMA_PAIR1);
   } else if constexpr (kPairs == 3) {
@@ -671,6 +678,7 @@ void lag_pass_armv7em(std::int32_t* sums, std::size_t blocks, const std::uint32_
   }
 }
 #undef BODYSCHEMA_LAG_PASS
+#undef BODYSCHEMA_LAG_BLOCK
 #undef BODYSCHEMA_PAIR0
 #undef BODYSCHEMA_PAIR1
 #undef BODYSCHEMA_PAIR2
