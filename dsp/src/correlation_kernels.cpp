@@ -164,6 +164,42 @@ struct ArmCurveState {
   BODYSCHEMA_CURVE_LAG(SR0, SJ0, SA0, "r7", "r9")                \
   BODYSCHEMA_CURVE_LAG(SR1, SJ1, SA1, "r8", "r10")
 
+// One block of 8 lags. R is read back from r for the top halves (two LDMs, against four
+// VMOVs from the FPU).
+#define BODYSCHEMA_CURVE_BLOCK                                     \
+  "vldmia r2!, {s8-s15}\n\t"                                     \
+  BODYSCHEMA_CURVE_PAIR("s0", "s1", "s8", "s9", "s16", "s17")       \
+  BODYSCHEMA_CURVE_PAIR("s2", "s3", "s10", "s11", "s18", "s19")     \
+  BODYSCHEMA_CURVE_PAIR("s4", "s5", "s12", "s13", "s20", "s21")     \
+  BODYSCHEMA_CURVE_PAIR("s6", "s7", "s14", "s15", "s22", "s23")     \
+  "vstm r3, {s0-s7}\n\t"                                          \
+  /* Top halves of lags 0-3 and 4-7 side by side, then their maximum per half. */ \
+  "ldm r3!, {r7-r10}\n\t"                                         \
+  "pkhtb r7, r8, r7, asr #16\n\t"                                 \
+  "pkhtb r9, r10, r9, asr #16\n\t"                                \
+  "ssub16 r8, r7, r9\n\t"                                         \
+  "sel r7, r7, r9\n\t"                                            \
+  "ldm r3!, {r8-r11}\n\t"                                         \
+  "pkhtb r8, r9, r8, asr #16\n\t"                                 \
+  "pkhtb r10, r11, r10, asr #16\n\t"                              \
+  "ssub16 r9, r8, r10\n\t"                                        \
+  "sel r8, r8, r10\n\t"                                           \
+  "ssub16 r10, r7, r8\n\t"                                        \
+  "sel r7, r7, r8\n\t"                                            \
+  /* The block's maximum in both halves (so words compare like their halves); a    \
+     block that reaches the maximum so far is listed, one that raises it restarts  \
+     the list: at the end the list holds exactly the blocks that attain it. */     \
+  "ror r9, r7, #16\n\t"                                           \
+  "ssub16 r10, r7, r9\n\t"                                        \
+  "sel r7, r7, r9\n\t"                                            \
+  "cmp r7, r12\n\t"                                               \
+  "blt 2f\n\t"                                                    \
+  "itt gt\n\t"                                                    \
+  "movgt r12, r7\n\t"                                             \
+  "vmovgt lr, s29\n\t"                                            \
+  "str r3, [lr], #4\n\t"                                          \
+  "2:\n\t"
+
 // r[l], the 8 lanes' sums and the largest top half for l < 8 blocks (blocks > 0); lists
 // the end (in r) of every block that attains it and returns how many.
 // W = 256 w, ns = -256 S_i, inv_i24 = inv_i 2^24; p, sj, inv_j from lag 8 k.
@@ -188,41 +224,11 @@ struct ArmCurveState {
       "vmov s28, r7\n\t"  // the lanes' address, for the end
       "vmov s29, lr\n\t"  // the start of the list
       "vldm r7, {s16-s23}\n\t"
-      "1:\n\t"
-      "vldmia r2!, {s8-s15}\n\t"
-      BODYSCHEMA_CURVE_PAIR("s0", "s1", "s8", "s9", "s16", "s17")
-      BODYSCHEMA_CURVE_PAIR("s2", "s3", "s10", "s11", "s18", "s19")
-      BODYSCHEMA_CURVE_PAIR("s4", "s5", "s12", "s13", "s20", "s21")
-      BODYSCHEMA_CURVE_PAIR("s6", "s7", "s14", "s15", "s22", "s23")
-      "vstmia r3!, {s0-s7}\n\t"
-      // Top halves of lags 0-3 and 4-7 side by side, then their maximum per half.
-      "vmov r7, r8, s0, s1\n\t"
-      "vmov r9, r10, s2, s3\n\t"
-      "pkhtb r7, r8, r7, asr #16\n\t"
-      "pkhtb r9, r10, r9, asr #16\n\t"
-      "ssub16 r8, r7, r9\n\t"
-      "sel r7, r7, r9\n\t"
-      "vmov r9, r10, s4, s5\n\t"
-      "vmov r8, r11, s6, s7\n\t"
-      "pkhtb r9, r10, r9, asr #16\n\t"
-      "pkhtb r8, r11, r8, asr #16\n\t"
-      "ssub16 r10, r9, r8\n\t"
-      "sel r9, r9, r8\n\t"
-      "ssub16 r10, r7, r9\n\t"
-      "sel r7, r7, r9\n\t"
-      // The block's maximum in both halves (so words compare like their halves); a
-      // block that reaches the maximum so far is listed, one that raises it restarts
-      // the list: at the end the list holds exactly the blocks that attain it.
-      "ror r9, r7, #16\n\t"
-      "ssub16 r10, r7, r9\n\t"
-      "sel r7, r7, r9\n\t"
-      "cmp r7, r12\n\t"
-      "blt 2f\n\t"
-      "itt gt\n\t"
-      "movgt r12, r7\n\t"
-      "vmovgt lr, s29\n\t"
-      "str r3, [lr], #4\n\t"
-      "2:\n\t"
+      "sub r7, r4, r0\n\t"
+      "tst r7, #32\n\t"  // an odd number of blocks enters at the second
+      "bne 3f\n\t"
+      "1:\n\t" BODYSCHEMA_CURVE_BLOCK
+      "3:\n\t" BODYSCHEMA_CURVE_BLOCK
       "cmp r0, r4\n\t"
       "bne 1b\n\t"
       "vmov r7, s28\n\t"
@@ -235,6 +241,7 @@ struct ArmCurveState {
   st.top16 = top;
   return static_cast<std::size_t>(tops - block_end);
 }
+#undef BODYSCHEMA_CURVE_BLOCK
 #undef BODYSCHEMA_CURVE_PAIR
 #undef BODYSCHEMA_CURVE_LAG
 
