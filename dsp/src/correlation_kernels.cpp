@@ -306,7 +306,10 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
     }
     return top >= 0;
   };
-  const std::size_t blocks = lags / 8;
+  // Padded inputs give R = -0 past the lags (N = 0, inv_j = -0): that leaves every lane's
+  // sum as it is (x + -0 = x) and has the least top half, so the last block needs no
+  // separate pass; its R land in r's padding.
+  const std::size_t blocks = in.padded ? (lags + 7) / 8 : lags / 8;
   for (std::size_t b0 = 0; b0 < blocks; b0 += kArmChunkBlocks) {
     const std::size_t nb = blocks - b0 < kArmChunkBlocks ? blocks - b0 : kArmChunkBlocks;
     const std::size_t l0 = 8 * b0;
@@ -317,13 +320,13 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
     if (enter(static_cast<std::int16_t>(st.top16 & 0xFFFFU))) {
       for (std::size_t k = 0; k < listed; ++k) {
         const auto begin = static_cast<std::size_t>(block_end[k] - r) - 8;
-        consider(begin, begin + 8);
+        consider(begin, begin + 8 < lags ? begin + 8 : lags);
       }
     }
   }
   std::int32_t tail16 = INT16_MIN;
   for (std::size_t l = 8 * blocks; l < lags; ++l) {
-    // The block loop's arithmetic, one lag at a time.
+    // Not padded: the block loop's arithmetic, one lag at a time.
     const std::int64_t n256 =
         std::int64_t{w256} * in.sums[l] + std::int64_t{ns} * in.partner_sums[l];
     const auto hi = static_cast<std::int32_t>(n256 >> 32U);

@@ -15,7 +15,7 @@
 // (tests/target/dsp_kernels_image.cpp).
 //
 // Cost: O(2T+1) per pair (AVX-512: 8 lags per double step). Memory: none; r must hold
-// `lags` floats.
+// `lags` floats, rounded up to a multiple of 8 when padded.
 #pragma once
 
 #include <cstddef>
@@ -36,6 +36,9 @@ struct CurveInput {
   std::int32_t window = 0;                     ///< w
   std::int32_t reference_sum = 0;              ///< S_i
   float reference_inv = 0.0f;                  ///< inv_i
+  /// sums and partner_sums 0, partner_inv -0 from lags up to the next multiple of 8 (read
+  /// by the Cortex-M4F variant instead of finishing the curve one lag at a time).
+  bool padded = false;
 };
 
 struct CurvePeak {

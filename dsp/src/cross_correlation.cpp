@@ -30,6 +30,7 @@ PairEstimate correlate(std::span<const std::int32_t> sums, const WindowStats& re
   in.window = static_cast<std::int32_t>(window);
   in.reference_sum = reference.sum;
   in.reference_inv = reference.inv_sd;
+  in.padded = partner.padded;  // r holds lag_stride(max_lag) floats
   const detail::CurvePeak peak = detail::curve_kernel()(in, r.data());
   out.valid = true;
   out.tdoa = static_cast<std::int16_t>(static_cast<std::int32_t>(peak.lag) -

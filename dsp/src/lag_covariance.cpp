@@ -255,6 +255,13 @@ const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_sta
   partner_.reference = t;
   partner_.has_statistics = with_statistics;
   partner_.flat = flat != 0;
+  if constexpr (kPaddedPartner) {
+    for (std::size_t l = lags; l < stride_; ++l) {
+      partner_sums_[o + l] = 0;
+      partner_inv_sd_[o + l] = -0.0f;
+    }
+    partner_.padded = with_statistics;
+  }
   partner_.packed = {packed, packed_len};
   partner_.sums = partner_sums_.subspan(o, lags);
   partner_.exact_sums = partner_exact_sums_.subspan(kExactSums ? o : 0, kExactSums ? lags : 0);

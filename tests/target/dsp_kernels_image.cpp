@@ -135,6 +135,14 @@ int check_curve() {
       in.partner_exact_sums = nullptr;
       in.partner_inv = g_inv.data();
       if (const int e = compare_curve(in, trial); e != 0) return e;
+      // Padded as LagCovariance pads its partner (kPaddedPartner): the last block whole.
+      for (std::size_t l = lags; l % 8 != 0; ++l) {
+        g_p[l] = 0;
+        g_sj[l] = 0;
+        g_inv[l] = -0.0f;
+      }
+      in.padded = true;
+      if (const int e = compare_curve(in, trial); e != 0) return e;
     }
   }
   return 0;

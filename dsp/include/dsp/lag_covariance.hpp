@@ -90,6 +90,16 @@ inline constexpr bool kPartnerRaw = false;
 inline constexpr bool kPartnerRaw = true;
 #endif
 
+/// On the Cortex-M4F the curve kernel runs its last, partial block of 8 lags through the
+/// block loop when the inputs past 2T + 1 (up to lag_stride) are neutral: the pair sums
+/// there are 0 (the lag kernel never writes them), and prepare_partner writes S_j = 0 and
+/// inv_j = -0 there (PartnerWindow::padded), so that R = -0.
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+inline constexpr bool kPaddedPartner = true;
+#else
+inline constexpr bool kPaddedPartner = false;
+#endif
+
 namespace detail {
 using LagKernel = void (*)(std::int32_t*, std::size_t, const std::uint32_t*, std::size_t,
                            const std::uint32_t*);
@@ -122,6 +132,7 @@ struct PartnerWindow {
   std::int64_t reference = 0;        ///< t at which this was built
   bool has_statistics = false;       ///< sums/inv_sd filled (only once the history is full)
   bool flat = false;                 ///< some shifted window has zero variance
+  bool padded = false;               ///< sums 0, inv_sd -0 from 2T + 1 to lag_stride (kPaddedPartner)
   std::span<const std::uint32_t> packed;   ///< newest first: (x_j(u-m), x_j(u-m-w))
   std::span<const std::int32_t> sums;      ///< [l]: sum over the window ending at t - d
   std::span<const ExactSum> exact_sums;    ///< the same as ExactSum, when kExactSums (or empty)
