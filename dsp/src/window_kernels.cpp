@@ -197,48 +197,33 @@ void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
 }
 
 // From the packed words alone (x[m] is the low half of packed[m], x[m + w] the high
-// half), so the partner needs no raw copy (kPartnerRaw); x is not read.
+// half), so the partner needs no raw copy (kPartnerRaw); x is not read. packed holds
+// lags rounded up to 8 words (LagCovariance::packed_length): the last block runs whole,
+// its windows past the lags are written to sums and inv (their padding) but not counted.
 std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
                           std::int32_t* sq_sum0, const std::int16_t* /*x*/,
                           const std::uint32_t* packed, std::size_t lags, std::size_t window) {
-  const auto low = [packed](std::size_t m) -> std::int32_t {
-    return static_cast<std::int16_t>(packed[m] & 0xFFFFU);
-  };
-  const auto high = [packed](std::size_t m) -> std::int32_t {
-    return static_cast<std::int16_t>(packed[m] >> 16U);
-  };
+  // The first window: S += the low half (SXTAH), Q += its square (SMLABB).
   std::int32_t s = 0;
   std::int32_t q = 0;
   for (std::size_t m = 0; m < window; ++m) {
-    s += low(m);
-    q += low(m) * low(m);
+    __asm__("sxtah %0, %0, %2\n\tsmlabb %1, %2, %2, %1" : "+r"(s), "+r"(q) : "r"(packed[m]));
   }
   *sq_sum0 = q;
-  const std::size_t blocks = lags / 8;
+  const std::size_t blocks = (lags + 7) / 8;
   std::size_t flat = 0;
-  if (blocks > 0) {
+  {
     std::int32_t neg_q = -q;
     const std::uint32_t fpscr = stats_blocks_armv7em(packed, sums, inv, blocks, s, neg_q,
                                                      static_cast<std::int32_t>(window));
-    q = -neg_q;
     if ((fpscr & 2U) != 0) {
       for (std::size_t l = 0; l < 8 * blocks; ++l) {
         if (inv[l] > 1.0f) {  // +inf: the division by a zero spread
           inv[l] = 0.0f;
-          ++flat;
+          flat += l < lags ? 1U : 0U;
         }
       }
     }
-  }
-  const auto w = static_cast<std::int64_t>(window);
-  for (std::size_t l = 8 * blocks; l < lags; ++l) {
-    sums[l] = s;
-    inv[l] = inverse_spread(w * q - std::int64_t{s} * s);
-    flat += inv[l] == 0.0f ? 1U : 0U;
-    const std::int32_t in = high(l);
-    const std::int32_t out = low(l);
-    s += in - out;
-    q += in * in - out * out;
   }
   return flat;
 }

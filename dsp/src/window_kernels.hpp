@@ -27,7 +27,8 @@ using PackKernel = void (*)(std::uint32_t* packed, const std::int16_t* lo,
 /// Returns the number of flat windows (spread <= 0, inv = 0). x holds lags - 1 + w
 /// samples; packed[l] = pack16(x[l], x[l + w]) for l < lags, and at least the low half
 /// x[l] for lags <= l < w (the pack kernel's output, which a variant may read instead of
-/// x: WindowKernels::stats_from_packed). exact (nullptr when unused) receives the sums
+/// x: WindowKernels::stats_from_packed; such a variant reads words up to lags rounded up
+/// to 8 and writes sums and inv that far). exact (nullptr when unused) receives the sums
 /// as ExactSum; sq_sum0 receives Q(0).
 using StatsKernel = std::size_t (*)(std::int32_t* sums, ExactSum* exact, float* inv,
                                     std::int32_t* sq_sum0, const std::int16_t* x,

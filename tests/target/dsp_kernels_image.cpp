@@ -149,8 +149,8 @@ int check_curve() {
 }
 
 constexpr std::size_t kSamples = kLags - 1 + kWindow;
-std::array<std::int16_t, kSamples + 1> g_x;  // + 1: packing lag l reads x[l + w], l < lags
-std::array<std::uint32_t, kLags> g_packed;
+std::array<std::int16_t, kStride + kWindow> g_x;  // packing word m reads x[m + w], m < kStride
+std::array<std::uint32_t, kStride> g_packed;
 std::array<std::int32_t, kStride> g_sums_want;
 std::array<std::int32_t, kStride> g_sums_got;
 std::array<float, kStride> g_inv_want;
@@ -172,11 +172,12 @@ int check_stats() {
         }
         // lags words, and at least w (the first window's samples, which the armv7em
         // statistics read from the packed words).
-        const std::size_t words = lags > window ? lags : window;
+        const std::size_t whole = (lags + 7) / 8 * 8;
+        const std::size_t words = whole > window ? whole : window;
         for (std::size_t m = 0; m < words; ++m) {
           g_packed[m] = detail::pack16(g_x[m], g_x[m + window]);
         }
-        std::array<std::uint32_t, kLags> packed_arm{};
+        std::array<std::uint32_t, kStride> packed_arm{};
         arm.pack(packed_arm.data(), g_x.data(), g_x.data() + window, words);
         for (std::size_t m = 0; m < words; ++m) {
           if (packed_arm[m] != g_packed[m]) return fail("pack: trial, word", trial, m);

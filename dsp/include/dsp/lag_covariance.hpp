@@ -186,10 +186,13 @@ class LagCovariance {
   }
 
   /// Partner words packed: what a catch-up can read, 2T lags plus K pending samples; and
-  /// without the raw copy (kPartnerRaw) at least w, for the first window's statistics.
+  /// without the raw copy (kPartnerRaw) at least w, for the first window's statistics,
+  /// and lag_stride(T), for their last block of 8 lags.
   [[nodiscard]] static constexpr std::size_t packed_length(const LagCovarianceConfig& c) {
     const std::size_t catch_up = 2 * c.max_lag + c.every;
-    return !kPartnerRaw && c.window > catch_up ? c.window : catch_up;
+    if (kPartnerRaw) return catch_up;
+    const std::size_t stats = c.window > lag_stride(c.max_lag) ? c.window : lag_stride(c.max_lag);
+    return stats > catch_up ? stats : catch_up;
   }
 
   [[nodiscard]] static constexpr std::size_t required_bytes(const LagCovarianceConfig& c) {
