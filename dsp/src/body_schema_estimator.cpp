@@ -113,6 +113,7 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
   pairs_ = pair_count(n);
   mds_pending_ = false;
   round_plan_ = plan_round(config);
+  phase_ = static_cast<std::uint16_t>(config.every - 1);  // the first sample is number 0
   initialised_ = true;
   return Status::ok;
 }
@@ -151,7 +152,8 @@ void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
   counters_.codes_clamped += covariance_.push(codes);
   ++counters_.samples;
   const auto u = static_cast<std::uint64_t>(covariance_.history().newest());
-  const auto phase = static_cast<std::size_t>(u % config_.every);
+  phase_ = static_cast<std::uint16_t>(phase_ + 1U == config_.every ? 0U : phase_ + 1U);
+  const std::size_t phase = phase_;  // u mod K
   evaluate_slice(phase);
   if (null_ != nullptr) {
     null_->push(codes, u);

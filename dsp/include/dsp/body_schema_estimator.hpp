@@ -165,6 +165,7 @@ class BodySchemaEstimator {
   // then the clustering. Chosen once at init (plan_round) so that it lands on the
   // lightest slices; fits the padding after the flags.
   std::uint16_t round_plan_ = 0;
+  std::uint16_t phase_ = 0;  // newest sample index mod K, kept without a 64-bit division
 };
 
 /// An estimator that owns its memory, sized at compile time for one configuration;
