@@ -727,8 +727,15 @@ void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_
   }
   for (std::size_t l = 4 * blocks; l < lags; ++l) {
     std::int32_t acc = sums[l];
-    for (std::size_t k = 0; k < count; ++k) {
-      acc = smlad(a[k], b[l + k], acc);
+    if (count == 10) {  // a whole round pending (the schedule's usual case): unrolled
+#pragma GCC unroll 10
+      for (std::size_t k = 0; k < 10; ++k) {
+        acc = smlad(a[k], b[l + k], acc);
+      }
+    } else {
+      for (std::size_t k = 0; k < count; ++k) {
+        acc = smlad(a[k], b[l + k], acc);
+      }
     }
     sums[l] = acc;
   }
