@@ -206,7 +206,16 @@ std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
   // The first window: S += the low half (SXTAH), Q += its square (SMLABB).
   std::int32_t s = 0;
   std::int32_t q = 0;
-  for (std::size_t m = 0; m < window; ++m) {
+  std::size_t m = 0;
+  for (; m + 4 <= window; m += 4) {
+#pragma GCC unroll 4
+    for (std::size_t k = 0; k < 4; ++k) {
+      __asm__("sxtah %0, %0, %2\n\tsmlabb %1, %2, %2, %1"
+              : "+r"(s), "+r"(q)
+              : "r"(packed[m + k]));
+    }
+  }
+  for (; m < window; ++m) {
     __asm__("sxtah %0, %0, %2\n\tsmlabb %1, %2, %2, %1" : "+r"(s), "+r"(q) : "r"(packed[m]));
   }
   *sq_sum0 = q;
