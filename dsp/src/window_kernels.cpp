@@ -129,7 +129,7 @@ void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
   pack_reference_scalar(packed + m, lo + m, hi + m, count - m);
 }
 
-// stats: 12 instructions per lag, from the packed words p[l] = (x[l], x[l + w]) =
+// stats: 11.5 instructions per lag, from the packed words p[l] = (x[l], x[l + w]) =
 // (leaving, entering): S += in - out is one SMLAD with (-1, 1), -Q += out^2 - in^2 one
 // SMLSD, and -256 S one more SMLAD with (256, -256). Then 256 spread = (-256 w)(-Q) +
 // S (-256 S) in SMULL + SMLAL, and spread / 2^24 is formed exactly and rounded once as in
@@ -156,22 +156,26 @@ void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
   register std::uint32_t step_s256 __asm__("r9") = 0xFF000100U;  // (256, -256)
   register std::uint32_t fpscr __asm__("r12");
   register float scale __asm__("s12") = 0x1p-12f;
-#define BODYSCHEMA_STATS_LAG(P, SINV)                             \
-  "str r4, [r1], #4\n\t"                                         \
+// One lag: S in S (stored by the pair), the next S into SN (P's register or S's: P is
+// read last by that SMLAD).
+#define BODYSCHEMA_STATS_LAG(P, S, SN, SINV)                      \
   "smull r12, lr, r7, r5\n\t"                                    \
-  "smlal r12, lr, r4, r6\n\t"                                    \
+  "smlal r12, lr, " S ", r6\n\t"                                 \
   "vmov s8, s9, r12, lr\n\t"                                     \
   "vcvt.f32.u32 s8, s8, #32\n\t"                                 \
   "vcvt.f32.s32 s9, s9\n\t"                                      \
   "vadd.f32 s10, s9, s8\n\t"                                     \
   "vsqrt.f32 s11, s10\n\t"                                       \
   "vdiv.f32 " SINV ", s12, s11\n\t"                              \
-  "smlad r4, " P ", r8, r4\n\t"                                  \
   "smlsd r5, " P ", " P ", r5\n\t"                               \
-  "smlad r6, " P ", r9, r6\n\t"
+  "smlad r6, " P ", r9, r6\n\t"                                  \
+  "smlad " SN ", " P ", r8, " S "\n\t"
+// Two lags: S(l) in r4, S(l + 1) in r10 (over P(l)), both stored at once, S(l + 2) in r4.
 #define BODYSCHEMA_STATS_PAIR(SINV0, SINV1)                       \
   "ldrd r10, r11, [r0], #8\n\t"                                  \
-  BODYSCHEMA_STATS_LAG("r10", SINV0) BODYSCHEMA_STATS_LAG("r11", SINV1)
+  BODYSCHEMA_STATS_LAG("r10", "r4", "r10", SINV0)                 \
+  "strd r4, r10, [r1], #8\n\t"                                   \
+  BODYSCHEMA_STATS_LAG("r11", "r10", "r4", SINV1)
   __asm__ volatile(
       "vmrs r12, fpscr\n\t"
       "bic r12, r12, #2\n\t"  // DZC
