@@ -265,8 +265,9 @@ inline std::int32_t top16(float v) {
   return m;
 }
 
-// R's bit patterns, read in place.
+// R's bit patterns, read in place (as unsigned, and as signed keys that order R > 0).
 using AliasedWord [[gnu::may_alias]] = std::uint32_t;
+using AliasedKey [[gnu::may_alias]] = std::int32_t;
 
 constexpr std::size_t kArmChunkBlocks = 32;  // block maxima kept on the stack at a time
 
@@ -284,13 +285,24 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
   std::int32_t best_key = INT32_MIN;
   std::size_t best_l = centre;
   const auto distance = [centre](std::size_t l) { return l > centre ? l - centre : centre - l; };
+  const auto take = [&](std::size_t l, std::int32_t key) {
+    if (key > best_key || distance(l) < distance(best_l)) {
+      best_key = key;
+      best_l = l;
+    }
+  };
   const auto consider = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t l = begin; l < end; ++l) {
-      const auto key = std::bit_cast<std::int32_t>(r[l]);
-      if (key > best_key || (key == best_key && distance(l) < distance(best_l))) {
-        best_key = key;
-        best_l = l;
+    // Most lags are below the best so far: one load, compare and branch each.
+    const auto* key = reinterpret_cast<const AliasedKey*>(r);
+    if (end - begin == 8) {
+#pragma GCC unroll 8
+      for (std::size_t k = 0; k < 8; ++k) {
+        if (key[begin + k] >= best_key) take(begin + k, key[begin + k]);
       }
+      return;
+    }
+    for (std::size_t l = begin; l < end; ++l) {
+      if (key[l] >= best_key) take(l, key[l]);
     }
   };
   // True when lags with this top half count. A negative top means every lag it covers is
