@@ -6,10 +6,21 @@ namespace bodyschema::dsp {
 
 namespace {
 
+// acc + a b, the product rounded and then the sum. On a 32-bit Arm FPU one VMLA, which is
+// exactly that (not fused: VFMA is the fused one), so the same floats in one instruction.
+[[gnu::always_inline]] inline float mul_add(float acc, float a, float b) {
+#if defined(__ARM_FP) && !defined(__aarch64__)
+  __asm__("vmla.f32 %0, %1, %2" : "+t"(acc) : "t"(a), "t"(b));
+  return acc;
+#else
+  return acc + a * b;
+#endif
+}
+
 float dot(const float* a, const float* b, std::size_t n) {
   float s = 0.0f;
   for (std::size_t i = 0; i < n; ++i) {
-    s += a[i] * b[i];
+    s = mul_add(s, a[i], b[i]);
   }
   return s;
 }
@@ -30,10 +41,10 @@ void multiply(const float* b, const float* v, std::size_t n, float* y) {
     float s3 = 0.0f;
     for (std::size_t j = 0; j < n; ++j) {
       const float x = v[j];
-      s0 += r0[j] * x;
-      s1 += r1[j] * x;
-      s2 += r2[j] * x;
-      s3 += r3[j] * x;
+      s0 = mul_add(s0, r0[j], x);
+      s1 = mul_add(s1, r1[j], x);
+      s2 = mul_add(s2, r2[j], x);
+      s3 = mul_add(s3, r3[j], x);
     }
     y[i] = s0;
     y[i + 1] = s1;
