@@ -118,13 +118,23 @@ void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int1
 // The same with the high halves negated (SSUB16 from 0: modulo 2^16 like pack16).
 void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
                             const std::int16_t* hi, std::size_t count) {
-  std::size_t m = 0;
-  for (; m + 2 <= count; m += 2) {
+  const auto two = [&](std::size_t m) {
     const std::uint32_t l2 = load_pair(lo + m);
     const auto h2 = static_cast<std::uint32_t>(
         __ssub16(0, static_cast<std::int32_t>(load_pair(hi + m))));
     packed[m] = low_halves(l2, h2);
     packed[m + 1] = high_halves(l2, h2);
+  };
+  if (count == 10) {  // a whole round pending (the schedule's usual case): unrolled
+#pragma GCC unroll 5
+    for (std::size_t m = 0; m < 10; m += 2) {
+      two(m);
+    }
+    return;
+  }
+  std::size_t m = 0;
+  for (; m + 2 <= count; m += 2) {
+    two(m);
   }
   pack_reference_scalar(packed + m, lo + m, hi + m, count - m);
 }
