@@ -123,8 +123,9 @@ CurvePeak curve_scalar(const CurveInput& in, float* r) {
 namespace {
 
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
-// Cortex-M4F: the whole curve in about 12.6 instructions per lag (against about 28 for
-// curve_scalar's int64 and CLZ conversion), same bits.
+// Cortex-M4F: the whole curve in about 13.8 instructions per lag at 2T + 1 = 181, 101 per
+// block of 8 in the loop and the driver's exact peak (against about 28 for curve_scalar's
+// int64 and CLZ conversion), same bits.
 //
 // Exact numerator, rounded once, without a 64-bit shift or a CLZ: with W = 256 w and
 // NS = -256 S_i, SMULL + SMLAL give 256 N = W P + NS S_j as (hi, lo). Then

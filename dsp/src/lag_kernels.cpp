@@ -599,7 +599,7 @@ __attribute__((target(BODYSCHEMA_AVX512))) void build_shifted_avx512(std::uint32
 // partner words and the two reference words (held in s0-s9, one VMOV for both), then 8
 // SMLADs. The window is never moved: each sample pair names the registers rotated, so
 // the code is written out for every pair (BODYSCHEMA_PAIRn). Per block of 4 lags x 10
-// samples: 40 SMLAD and 15 other instructions (1.375 per multiply-add, against about 3
+// samples: 40 SMLAD and 13 other instructions (1.325 per multiply-add, against about 3
 // for the compiler's best schedule of the same C++, which spills).
 [[gnu::always_inline]] inline std::int32_t smlad(std::uint32_t p, std::uint32_t q,
                                                  std::int32_t acc) {
