@@ -251,13 +251,6 @@ inline std::int32_t top16(float v) {
   return static_cast<std::int16_t>(std::bit_cast<std::uint32_t>(v) >> 16U);
 }
 
-// The top halves of two words side by side: a's in the low half, b's in the high one.
-[[gnu::always_inline]] inline std::uint32_t top_halves(std::uint32_t a, std::uint32_t b) {
-  std::uint32_t v;
-  __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(v) : "r"(b), "r"(a));
-  return v;
-}
-
 // Per 16-bit half, the smaller as unsigned (USUB16 sets GE where a >= b, SEL takes b there).
 [[gnu::always_inline]] inline std::uint32_t min_halves(std::uint32_t a, std::uint32_t b) {
   std::uint32_t d;
@@ -374,8 +367,9 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
     std::size_t l = 0;
     for (; l + 8 <= lags; l += 8) {
       const AliasedWord* w = reinterpret_cast<const AliasedWord*>(r + l);
-      const std::uint32_t m4 = min_halves(min_halves(top_halves(w[0], w[1]), top_halves(w[2], w[3])),
-                                          min_halves(top_halves(w[4], w[5]), top_halves(w[6], w[7])));
+      const std::uint32_t m4 =
+          min_halves(min_halves(high_halves(w[0], w[1]), high_halves(w[2], w[3])),
+                     min_halves(high_halves(w[4], w[5]), high_halves(w[6], w[7])));
       const std::uint32_t m = min_halves(m4, m4 >> 16U) & 0xFFFFU;
       if (m <= run) {
         if (m < run) {

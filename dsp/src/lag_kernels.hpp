@@ -52,6 +52,22 @@ using ShiftBuilder = void (*)(std::uint32_t* shifted, std::size_t rows, std::siz
          (static_cast<std::uint32_t>(static_cast<std::uint16_t>(hi)) << 16U);
 }
 
+#if defined(__ARM_FEATURE_DSP)
+/// Two words' low halves side by side (PKHBT): lo2's in the low half, hi2's in the high
+/// one. (The compiler writes these as UXTH/AND + ORR: two instructions each.)
+[[gnu::always_inline]] inline std::uint32_t low_halves(std::uint32_t lo2, std::uint32_t hi2) {
+  std::uint32_t v;
+  __asm__("pkhbt %0, %1, %2, lsl #16" : "=r"(v) : "r"(lo2), "r"(hi2));
+  return v;
+}
+/// Their high halves side by side (PKHTB).
+[[gnu::always_inline]] inline std::uint32_t high_halves(std::uint32_t lo2, std::uint32_t hi2) {
+  std::uint32_t v;
+  __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(v) : "r"(hi2), "r"(lo2));
+  return v;
+}
+#endif
+
 [[nodiscard]] constexpr std::int32_t dot2(std::uint32_t p, std::uint32_t q) {
   const auto lo = [](std::uint32_t v) {
     return static_cast<std::int32_t>(static_cast<std::int16_t>(v & 0xFFFFU));

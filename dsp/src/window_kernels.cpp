@@ -87,17 +87,6 @@ inline std::uint32_t load_pair(const std::int16_t* p) {
   return v;
 }
 
-// (The compiler writes these as UXTH/AND + ORR: two instructions each.)
-[[gnu::always_inline]] inline std::uint32_t low_halves(std::uint32_t lo2, std::uint32_t hi2) {
-  std::uint32_t v;
-  __asm__("pkhbt %0, %1, %2, lsl #16" : "=r"(v) : "r"(lo2), "r"(hi2));
-  return v;
-}
-[[gnu::always_inline]] inline std::uint32_t high_halves(std::uint32_t lo2, std::uint32_t hi2) {
-  std::uint32_t v;
-  __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(v) : "r"(hi2), "r"(lo2));
-  return v;
-}
 
 void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int16_t* hi,
                   std::size_t count) {

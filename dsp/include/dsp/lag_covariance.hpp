@@ -32,8 +32,8 @@
 // Results are identical with and without it.
 //
 // Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
-// (w + 2T + K) 2 (not on the Cortex-M4F: kPartnerRaw) + (2T + K + 4) 4 + (Ls + 4) 16, with P = n(n-1)/2 pairs and Ls = 2T+1
-// rounded up to 8 (the 4 extra slots let a partner slide; kPartnerSlack); the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
+// (w + 2T + K) 2 (not on the Cortex-M4F: kPartnerRaw) + (2T + K + 4) 4 + (Ls + 4) 16,
+// with P = n(n-1)/2 pairs and Ls = 2T+1 rounded up to 8 (the 4 extra slots let a partner slide; kPartnerSlack); the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
 // 26 KB at n 12, w 60, T 90, K 10).
 // required_bytes() is exact.
 // Cost: push O(n) (plus n square roots with the cache); prepare_partner O(w + 2T + K)
@@ -132,7 +132,7 @@ struct PartnerWindow {
   std::int64_t reference = 0;        ///< t at which this was built
   bool has_statistics = false;       ///< sums/inv_sd filled (only once the history is full)
   bool flat = false;                 ///< some shifted window has zero variance
-  bool padded = false;               ///< sums 0, inv_sd -0 from 2T + 1 to lag_stride (kPaddedPartner)
+  bool padded = false;  ///< sums 0, inv_sd -0 from 2T + 1 to lag_stride (kPaddedPartner)
   std::span<const std::uint32_t> packed;   ///< newest first: (x_j(u-m), x_j(u-m-w))
   std::span<const std::int32_t> sums;      ///< [l]: sum over the window ending at t - d
   std::span<const ExactSum> exact_sums;    ///< the same as ExactSum, when kExactSums (or empty)
