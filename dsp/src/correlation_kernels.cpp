@@ -123,8 +123,9 @@ CurvePeak curve_scalar(const CurveInput& in, float* r) {
 namespace {
 
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
-// Cortex-M4F: the whole curve in about 12.6 instructions per lag (against about 28 for
-// curve_scalar's int64 and CLZ conversion), same bits.
+// Cortex-M4F: the whole curve in about 13.8 instructions per lag at 2T + 1 = 181, 101 per
+// block of 8 in the loop and the driver's exact peak (against about 28 for curve_scalar's
+// int64 and CLZ conversion), same bits.
 //
 // Exact numerator, rounded once, without a 64-bit shift or a CLZ: with W = 256 w and
 // NS = -256 S_i, SMULL + SMLAL give 256 N = W P + NS S_j as (hi, lo). Then
@@ -164,6 +165,42 @@ struct ArmCurveState {
   BODYSCHEMA_CURVE_LAG(SR0, SJ0, SA0, "r7", "r9")                \
   BODYSCHEMA_CURVE_LAG(SR1, SJ1, SA1, "r8", "r10")
 
+// One block of 8 lags. R is read back from r for the top halves (two LDMs, against four
+// VMOVs from the FPU).
+#define BODYSCHEMA_CURVE_BLOCK                                     \
+  "vldmia r2!, {s8-s15}\n\t"                                     \
+  BODYSCHEMA_CURVE_PAIR("s0", "s1", "s8", "s9", "s16", "s17")       \
+  BODYSCHEMA_CURVE_PAIR("s2", "s3", "s10", "s11", "s18", "s19")     \
+  BODYSCHEMA_CURVE_PAIR("s4", "s5", "s12", "s13", "s20", "s21")     \
+  BODYSCHEMA_CURVE_PAIR("s6", "s7", "s14", "s15", "s22", "s23")     \
+  "vstm r3, {s0-s7}\n\t"                                          \
+  /* Top halves of lags 0-3 and 4-7 side by side, then their maximum per half. */ \
+  "ldm r3!, {r7-r10}\n\t"                                         \
+  "pkhtb r7, r8, r7, asr #16\n\t"                                 \
+  "pkhtb r9, r10, r9, asr #16\n\t"                                \
+  "ssub16 r8, r7, r9\n\t"                                         \
+  "sel r7, r7, r9\n\t"                                            \
+  "ldm r3!, {r8-r11}\n\t"                                         \
+  "pkhtb r8, r9, r8, asr #16\n\t"                                 \
+  "pkhtb r10, r11, r10, asr #16\n\t"                              \
+  "ssub16 r9, r8, r10\n\t"                                        \
+  "sel r8, r8, r10\n\t"                                           \
+  "ssub16 r10, r7, r8\n\t"                                        \
+  "sel r7, r7, r8\n\t"                                            \
+  /* The block's maximum in both halves (so words compare like their halves); a    \
+     block that reaches the maximum so far is listed, one that raises it restarts  \
+     the list: at the end the list holds exactly the blocks that attain it. */     \
+  "ror r9, r7, #16\n\t"                                           \
+  "ssub16 r10, r7, r9\n\t"                                        \
+  "sel r7, r7, r9\n\t"                                            \
+  "cmp r7, r12\n\t"                                               \
+  "blt 2f\n\t"                                                    \
+  "itt gt\n\t"                                                    \
+  "movgt r12, r7\n\t"                                             \
+  "vmovgt lr, s29\n\t"                                            \
+  "str r3, [lr], #4\n\t"                                          \
+  "2:\n\t"
+
 // r[l], the 8 lanes' sums and the largest top half for l < 8 blocks (blocks > 0); lists
 // the end (in r) of every block that attains it and returns how many.
 // W = 256 w, ns = -256 S_i, inv_i24 = inv_i 2^24; p, sj, inv_j from lag 8 k.
@@ -188,41 +225,11 @@ struct ArmCurveState {
       "vmov s28, r7\n\t"  // the lanes' address, for the end
       "vmov s29, lr\n\t"  // the start of the list
       "vldm r7, {s16-s23}\n\t"
-      "1:\n\t"
-      "vldmia r2!, {s8-s15}\n\t"
-      BODYSCHEMA_CURVE_PAIR("s0", "s1", "s8", "s9", "s16", "s17")
-      BODYSCHEMA_CURVE_PAIR("s2", "s3", "s10", "s11", "s18", "s19")
-      BODYSCHEMA_CURVE_PAIR("s4", "s5", "s12", "s13", "s20", "s21")
-      BODYSCHEMA_CURVE_PAIR("s6", "s7", "s14", "s15", "s22", "s23")
-      "vstmia r3!, {s0-s7}\n\t"
-      // Top halves of lags 0-3 and 4-7 side by side, then their maximum per half.
-      "vmov r7, r8, s0, s1\n\t"
-      "vmov r9, r10, s2, s3\n\t"
-      "pkhtb r7, r8, r7, asr #16\n\t"
-      "pkhtb r9, r10, r9, asr #16\n\t"
-      "ssub16 r8, r7, r9\n\t"
-      "sel r7, r7, r9\n\t"
-      "vmov r9, r10, s4, s5\n\t"
-      "vmov r8, r11, s6, s7\n\t"
-      "pkhtb r9, r10, r9, asr #16\n\t"
-      "pkhtb r8, r11, r8, asr #16\n\t"
-      "ssub16 r10, r9, r8\n\t"
-      "sel r9, r9, r8\n\t"
-      "ssub16 r10, r7, r9\n\t"
-      "sel r7, r7, r9\n\t"
-      // The block's maximum in both halves (so words compare like their halves); a
-      // block that reaches the maximum so far is listed, one that raises it restarts
-      // the list: at the end the list holds exactly the blocks that attain it.
-      "ror r9, r7, #16\n\t"
-      "ssub16 r10, r7, r9\n\t"
-      "sel r7, r7, r9\n\t"
-      "cmp r7, r12\n\t"
-      "blt 2f\n\t"
-      "itt gt\n\t"
-      "movgt r12, r7\n\t"
-      "vmovgt lr, s29\n\t"
-      "str r3, [lr], #4\n\t"
-      "2:\n\t"
+      "sub r7, r4, r0\n\t"
+      "tst r7, #32\n\t"  // an odd number of blocks enters at the second
+      "bne 3f\n\t"
+      "1:\n\t" BODYSCHEMA_CURVE_BLOCK
+      "3:\n\t" BODYSCHEMA_CURVE_BLOCK
       "cmp r0, r4\n\t"
       "bne 1b\n\t"
       "vmov r7, s28\n\t"
@@ -235,6 +242,7 @@ struct ArmCurveState {
   st.top16 = top;
   return static_cast<std::size_t>(tops - block_end);
 }
+#undef BODYSCHEMA_CURVE_BLOCK
 #undef BODYSCHEMA_CURVE_PAIR
 #undef BODYSCHEMA_CURVE_LAG
 
@@ -242,6 +250,18 @@ struct ArmCurveState {
 inline std::int32_t top16(float v) {
   return static_cast<std::int16_t>(std::bit_cast<std::uint32_t>(v) >> 16U);
 }
+
+// Per 16-bit half, the smaller as unsigned (USUB16 sets GE where a >= b, SEL takes b there).
+[[gnu::always_inline]] inline std::uint32_t min_halves(std::uint32_t a, std::uint32_t b) {
+  std::uint32_t d;
+  std::uint32_t m;
+  __asm__("usub16 %0, %2, %3\n\tsel %1, %3, %2" : "=&r"(d), "=r"(m) : "r"(a), "r"(b) : "cc");
+  return m;
+}
+
+// R's bit patterns, read in place (as unsigned, and as signed keys that order R > 0).
+using AliasedWord [[gnu::may_alias]] = std::uint32_t;
+using AliasedKey [[gnu::may_alias]] = std::int32_t;
 
 constexpr std::size_t kArmChunkBlocks = 32;  // block maxima kept on the stack at a time
 
@@ -259,13 +279,24 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
   std::int32_t best_key = INT32_MIN;
   std::size_t best_l = centre;
   const auto distance = [centre](std::size_t l) { return l > centre ? l - centre : centre - l; };
+  const auto take = [&](std::size_t l, std::int32_t key) {
+    if (key > best_key || distance(l) < distance(best_l)) {
+      best_key = key;
+      best_l = l;
+    }
+  };
   const auto consider = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t l = begin; l < end; ++l) {
-      const auto key = std::bit_cast<std::int32_t>(r[l]);
-      if (key > best_key || (key == best_key && distance(l) < distance(best_l))) {
-        best_key = key;
-        best_l = l;
+    // Most lags are below the best so far: one load, compare and branch each.
+    const auto* key = reinterpret_cast<const AliasedKey*>(r);
+    if (end - begin == 8) {
+#pragma GCC unroll 8
+      for (std::size_t k = 0; k < 8; ++k) {
+        if (key[begin + k] >= best_key) take(begin + k, key[begin + k]);
       }
+      return;
+    }
+    for (std::size_t l = begin; l < end; ++l) {
+      if (key[l] >= best_key) take(l, key[l]);
     }
   };
   // True when lags with this top half count. A negative top means every lag it covers is
@@ -281,7 +312,10 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
     }
     return top >= 0;
   };
-  const std::size_t blocks = lags / 8;
+  // Padded inputs give R = -0 past the lags (N = 0, inv_j = -0): that leaves every lane's
+  // sum as it is (x + -0 = x) and has the least top half, so the last block needs no
+  // separate pass; its R land in r's padding.
+  const std::size_t blocks = in.padded ? (lags + 7) / 8 : lags / 8;
   for (std::size_t b0 = 0; b0 < blocks; b0 += kArmChunkBlocks) {
     const std::size_t nb = blocks - b0 < kArmChunkBlocks ? blocks - b0 : kArmChunkBlocks;
     const std::size_t l0 = 8 * b0;
@@ -292,13 +326,13 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
     if (enter(static_cast<std::int16_t>(st.top16 & 0xFFFFU))) {
       for (std::size_t k = 0; k < listed; ++k) {
         const auto begin = static_cast<std::size_t>(block_end[k] - r) - 8;
-        consider(begin, begin + 8);
+        consider(begin, begin + 8 < lags ? begin + 8 : lags);
       }
     }
   }
   std::int32_t tail16 = INT16_MIN;
   for (std::size_t l = 8 * blocks; l < lags; ++l) {
-    // The block loop's arithmetic, one lag at a time.
+    // Not padded: the block loop's arithmetic, one lag at a time.
     const std::int64_t n256 =
         std::int64_t{w256} * in.sums[l] + std::int64_t{ns} * in.partner_sums[l];
     const auto hi = static_cast<std::int32_t>(n256 >> 32U);
@@ -314,34 +348,38 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
   }
   if (run16 < 0) {
     // Every R is negative (or -0): the largest is the smallest magnitude, i.e. the
-    // smallest bit pattern as unsigned, and equal values have equal patterns. The least
-    // pattern first (a plain minimum, 4 lags a step), then the lag nearest the centre
-    // that has it, the lower one first (lags is odd: 2T + 1).
+    // smallest bit pattern as unsigned, and equal values have equal patterns. Per block of
+    // 8 lags the least top half (two lags per USUB16 + SEL); a block whose least top half
+    // is at most the least so far is compared exactly (the least pattern, nearest the
+    // centre, the lower lag first), and a smaller top half drops what was compared before.
     const auto bits = [r](std::size_t at) { return std::bit_cast<std::uint32_t>(r[at]); };
-    std::uint32_t least[4] = {~0U, ~0U, ~0U, ~0U};
+    std::uint32_t run = 0xFFFFU;
+    std::uint32_t best = ~0U;  // no R has this pattern (a NaN)
+    const auto exact = [&](std::size_t begin, std::size_t end) {
+      for (std::size_t l = begin; l < end; ++l) {
+        const std::uint32_t b = bits(l);
+        if (b < best || (b == best && distance(l) < distance(best_l))) {
+          best = b;
+          best_l = l;
+        }
+      }
+    };
     std::size_t l = 0;
-    for (; l + 4 <= lags; l += 4) {
-#pragma GCC unroll 4
-      for (std::size_t k = 0; k < 4; ++k) {
-        least[k] = bits(l + k) < least[k] ? bits(l + k) : least[k];
+    for (; l + 8 <= lags; l += 8) {
+      const AliasedWord* w = reinterpret_cast<const AliasedWord*>(r + l);
+      const std::uint32_t m4 =
+          min_halves(min_halves(high_halves(w[0], w[1]), high_halves(w[2], w[3])),
+                     min_halves(high_halves(w[4], w[5]), high_halves(w[6], w[7])));
+      const std::uint32_t m = min_halves(m4, m4 >> 16U) & 0xFFFFU;
+      if (m <= run) {
+        if (m < run) {
+          run = m;
+          best = ~0U;
+        }
+        exact(l, l + 8);
       }
     }
-    for (; l < lags; ++l) {
-      least[0] = bits(l) < least[0] ? bits(l) : least[0];
-    }
-    const std::uint32_t a = least[0] < least[1] ? least[0] : least[1];
-    const std::uint32_t b = least[2] < least[3] ? least[2] : least[3];
-    const std::uint32_t m = a < b ? a : b;
-    for (std::size_t delta = 0; delta <= centre; ++delta) {
-      if (bits(centre - delta) == m) {
-        best_l = centre - delta;
-        break;
-      }
-      if (bits(centre + delta) == m) {
-        best_l = centre + delta;
-        break;
-      }
-    }
+    exact(l, lags);  // the lags past the last block, always compared exactly
   } else if (run16 == 0) {
     // The largest R is +0 or below 2^-126 (not seen in practice): compare as floats.
     float best = r[0];

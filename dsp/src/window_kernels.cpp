@@ -87,17 +87,6 @@ inline std::uint32_t load_pair(const std::int16_t* p) {
   return v;
 }
 
-// (The compiler writes these as UXTH/AND + ORR: two instructions each.)
-[[gnu::always_inline]] inline std::uint32_t low_halves(std::uint32_t lo2, std::uint32_t hi2) {
-  std::uint32_t v;
-  __asm__("pkhbt %0, %1, %2, lsl #16" : "=r"(v) : "r"(lo2), "r"(hi2));
-  return v;
-}
-[[gnu::always_inline]] inline std::uint32_t high_halves(std::uint32_t lo2, std::uint32_t hi2) {
-  std::uint32_t v;
-  __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(v) : "r"(hi2), "r"(lo2));
-  return v;
-}
 
 void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int16_t* hi,
                   std::size_t count) {
@@ -118,18 +107,28 @@ void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int1
 // The same with the high halves negated (SSUB16 from 0: modulo 2^16 like pack16).
 void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
                             const std::int16_t* hi, std::size_t count) {
-  std::size_t m = 0;
-  for (; m + 2 <= count; m += 2) {
+  const auto two = [&](std::size_t m) {
     const std::uint32_t l2 = load_pair(lo + m);
     const auto h2 = static_cast<std::uint32_t>(
         __ssub16(0, static_cast<std::int32_t>(load_pair(hi + m))));
     packed[m] = low_halves(l2, h2);
     packed[m + 1] = high_halves(l2, h2);
+  };
+  if (count == 10) {  // a whole round pending (the schedule's usual case): unrolled
+#pragma GCC unroll 5
+    for (std::size_t m = 0; m < 10; m += 2) {
+      two(m);
+    }
+    return;
+  }
+  std::size_t m = 0;
+  for (; m + 2 <= count; m += 2) {
+    two(m);
   }
   pack_reference_scalar(packed + m, lo + m, hi + m, count - m);
 }
 
-// stats: 12 instructions per lag, from the packed words p[l] = (x[l], x[l + w]) =
+// stats: 11.5 instructions per lag, from the packed words p[l] = (x[l], x[l + w]) =
 // (leaving, entering): S += in - out is one SMLAD with (-1, 1), -Q += out^2 - in^2 one
 // SMLSD, and -256 S one more SMLAD with (256, -256). Then 256 spread = (-256 w)(-Q) +
 // S (-256 S) in SMULL + SMLAL, and spread / 2^24 is formed exactly and rounded once as in
@@ -156,22 +155,26 @@ void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
   register std::uint32_t step_s256 __asm__("r9") = 0xFF000100U;  // (256, -256)
   register std::uint32_t fpscr __asm__("r12");
   register float scale __asm__("s12") = 0x1p-12f;
-#define BODYSCHEMA_STATS_LAG(P, SINV)                             \
-  "str r4, [r1], #4\n\t"                                         \
+// One lag: S in S (stored by the pair), the next S into SN (P's register or S's: P is
+// read last by that SMLAD).
+#define BODYSCHEMA_STATS_LAG(P, S, SN, SINV)                      \
   "smull r12, lr, r7, r5\n\t"                                    \
-  "smlal r12, lr, r4, r6\n\t"                                    \
+  "smlal r12, lr, " S ", r6\n\t"                                 \
   "vmov s8, s9, r12, lr\n\t"                                     \
   "vcvt.f32.u32 s8, s8, #32\n\t"                                 \
   "vcvt.f32.s32 s9, s9\n\t"                                      \
   "vadd.f32 s10, s9, s8\n\t"                                     \
   "vsqrt.f32 s11, s10\n\t"                                       \
   "vdiv.f32 " SINV ", s12, s11\n\t"                              \
-  "smlad r4, " P ", r8, r4\n\t"                                  \
   "smlsd r5, " P ", " P ", r5\n\t"                               \
-  "smlad r6, " P ", r9, r6\n\t"
+  "smlad r6, " P ", r9, r6\n\t"                                  \
+  "smlad " SN ", " P ", r8, " S "\n\t"
+// Two lags: S(l) in r4, S(l + 1) in r10 (over P(l)), both stored at once, S(l + 2) in r4.
 #define BODYSCHEMA_STATS_PAIR(SINV0, SINV1)                       \
   "ldrd r10, r11, [r0], #8\n\t"                                  \
-  BODYSCHEMA_STATS_LAG("r10", SINV0) BODYSCHEMA_STATS_LAG("r11", SINV1)
+  BODYSCHEMA_STATS_LAG("r10", "r4", "r10", SINV0)                 \
+  "strd r4, r10, [r1], #8\n\t"                                   \
+  BODYSCHEMA_STATS_LAG("r11", "r10", "r4", SINV1)
   __asm__ volatile(
       "vmrs r12, fpscr\n\t"
       "bic r12, r12, #2\n\t"  // DZC
@@ -196,41 +199,43 @@ void pack_reference_armv7em(std::uint32_t* packed, const std::int16_t* lo,
   return fpscr;
 }
 
+// From the packed words alone (x[m] is the low half of packed[m], x[m + w] the high
+// half), so the partner needs no raw copy (kPartnerRaw); x is not read. packed holds
+// lags rounded up to 8 words (LagCovariance::packed_length): the last block runs whole,
+// its windows past the lags are written to sums and inv (their padding) but not counted.
 std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
-                          std::int32_t* sq_sum0, const std::int16_t* x,
+                          std::int32_t* sq_sum0, const std::int16_t* /*x*/,
                           const std::uint32_t* packed, std::size_t lags, std::size_t window) {
+  // The first window: S += the low half (SXTAH), Q += its square (SMLABB).
   std::int32_t s = 0;
   std::int32_t q = 0;
-  for (std::size_t m = 0; m < window; ++m) {
-    s += x[m];
-    q += x[m] * x[m];
+  std::size_t m = 0;
+  for (; m + 4 <= window; m += 4) {
+#pragma GCC unroll 4
+    for (std::size_t k = 0; k < 4; ++k) {
+      __asm__("sxtah %0, %0, %2\n\tsmlabb %1, %2, %2, %1"
+              : "+r"(s), "+r"(q)
+              : "r"(packed[m + k]));
+    }
+  }
+  for (; m < window; ++m) {
+    __asm__("sxtah %0, %0, %2\n\tsmlabb %1, %2, %2, %1" : "+r"(s), "+r"(q) : "r"(packed[m]));
   }
   *sq_sum0 = q;
-  const std::size_t blocks = lags / 8;
+  const std::size_t blocks = (lags + 7) / 8;
   std::size_t flat = 0;
-  if (blocks > 0) {
+  {
     std::int32_t neg_q = -q;
     const std::uint32_t fpscr = stats_blocks_armv7em(packed, sums, inv, blocks, s, neg_q,
                                                      static_cast<std::int32_t>(window));
-    q = -neg_q;
     if ((fpscr & 2U) != 0) {
       for (std::size_t l = 0; l < 8 * blocks; ++l) {
         if (inv[l] > 1.0f) {  // +inf: the division by a zero spread
           inv[l] = 0.0f;
-          ++flat;
+          flat += l < lags ? 1U : 0U;
         }
       }
     }
-  }
-  const auto w = static_cast<std::int64_t>(window);
-  for (std::size_t l = 8 * blocks; l < lags; ++l) {
-    sums[l] = s;
-    inv[l] = inverse_spread(w * q - std::int64_t{s} * s);
-    flat += inv[l] == 0.0f ? 1U : 0U;
-    const std::int32_t in = x[l + window];
-    const std::int32_t out = x[l];
-    s += in - out;
-    q += in * in - out * out;
   }
   return flat;
 }
@@ -482,7 +487,7 @@ WindowKernels window_kernels_for(Isa isa) {
       return {pack_scalar, pack_reference_scalar, stats_scalar, copy_scalar};
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
     case Isa::armv7em:
-      return {pack_armv7em, pack_reference_armv7em, stats_armv7em, copy_scalar};
+      return {pack_armv7em, pack_reference_armv7em, stats_armv7em, copy_scalar, true};
 #endif
 #if defined(__x86_64__)
     case Isa::avx2:

@@ -135,14 +135,22 @@ int check_curve() {
       in.partner_exact_sums = nullptr;
       in.partner_inv = g_inv.data();
       if (const int e = compare_curve(in, trial); e != 0) return e;
+      // Padded as LagCovariance pads its partner (kPaddedPartner): the last block whole.
+      for (std::size_t l = lags; l % 8 != 0; ++l) {
+        g_p[l] = 0;
+        g_sj[l] = 0;
+        g_inv[l] = -0.0f;
+      }
+      in.padded = true;
+      if (const int e = compare_curve(in, trial); e != 0) return e;
     }
   }
   return 0;
 }
 
 constexpr std::size_t kSamples = kLags - 1 + kWindow;
-std::array<std::int16_t, kSamples> g_x;
-std::array<std::uint32_t, kLags> g_packed;
+std::array<std::int16_t, kStride + kWindow> g_x;  // packing word m reads x[m + w], m < kStride
+std::array<std::uint32_t, kStride> g_packed;
 std::array<std::int32_t, kStride> g_sums_want;
 std::array<std::int32_t, kStride> g_sums_got;
 std::array<float, kStride> g_inv_want;
@@ -162,12 +170,16 @@ int check_stats() {
           g_x[m] = static_cast<std::int16_t>(
               kind == 2 ? 2047 : (kind == 1 && m > n / 3 && m < n / 3 + window + 20) ? -7 : code());
         }
-        for (std::size_t m = 0; m < lags; ++m) {
+        // lags words, and at least w (the first window's samples, which the armv7em
+        // statistics read from the packed words).
+        const std::size_t whole = (lags + 7) / 8 * 8;
+        const std::size_t words = whole > window ? whole : window;
+        for (std::size_t m = 0; m < words; ++m) {
           g_packed[m] = detail::pack16(g_x[m], g_x[m + window]);
         }
-        std::array<std::uint32_t, kLags> packed_arm{};
-        arm.pack(packed_arm.data(), g_x.data(), g_x.data() + window, lags);
-        for (std::size_t m = 0; m < lags; ++m) {
+        std::array<std::uint32_t, kStride> packed_arm{};
+        arm.pack(packed_arm.data(), g_x.data(), g_x.data() + window, words);
+        for (std::size_t m = 0; m < words; ++m) {
           if (packed_arm[m] != g_packed[m]) return fail("pack: trial, word", trial, m);
         }
         std::int32_t q_want = 0;

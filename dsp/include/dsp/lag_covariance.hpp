@@ -32,8 +32,8 @@
 // Results are identical with and without it.
 //
 // Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
-// (w + 2T + K) 2 + (2T + K + 4) 4 + (Ls + 4) 16, with P = n(n-1)/2 pairs and Ls = 2T+1
-// rounded up to 8 (the 4 extra slots let a partner slide; kPartnerSlack); the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
+// (w + 2T + K) 2 (not on the Cortex-M4F: kPartnerRaw) + (2T + K + 4) 4 + (Ls + 4) 16,
+// with P = n(n-1)/2 pairs and Ls = 2T+1 rounded up to 8 (the 4 extra slots let a partner slide; kPartnerSlack); the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
 // 26 KB at n 12, w 60, T 90, K 10).
 // required_bytes() is exact.
 // Cost: push O(n) (plus n square roots with the cache); prepare_partner O(w + 2T + K)
@@ -82,6 +82,24 @@ inline constexpr bool kSlidePackedPartner = false;
 inline constexpr bool kSlidePackedPartner = true;
 #endif
 
+/// The Cortex-M4F window statistics read the partner's packed words only; elsewhere they
+/// read a newest-first copy of its raw samples, kept for that (w + 2T + K samples).
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+inline constexpr bool kPartnerRaw = false;
+#else
+inline constexpr bool kPartnerRaw = true;
+#endif
+
+/// On the Cortex-M4F the curve kernel runs its last, partial block of 8 lags through the
+/// block loop when the inputs past 2T + 1 (up to lag_stride) are neutral: the pair sums
+/// there are 0 (the lag kernel never writes them), and prepare_partner writes S_j = 0 and
+/// inv_j = -0 there (PartnerWindow::padded), so that R = -0.
+#if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
+inline constexpr bool kPaddedPartner = true;
+#else
+inline constexpr bool kPaddedPartner = false;
+#endif
+
 namespace detail {
 using LagKernel = void (*)(std::int32_t*, std::size_t, const std::uint32_t*, std::size_t,
                            const std::uint32_t*);
@@ -114,6 +132,7 @@ struct PartnerWindow {
   std::int64_t reference = 0;        ///< t at which this was built
   bool has_statistics = false;       ///< sums/inv_sd filled (only once the history is full)
   bool flat = false;                 ///< some shifted window has zero variance
+  bool padded = false;  ///< sums 0, inv_sd -0 from 2T + 1 to lag_stride (kPaddedPartner)
   std::span<const std::uint32_t> packed;   ///< newest first: (x_j(u-m), x_j(u-m-w))
   std::span<const std::int32_t> sums;      ///< [l]: sum over the window ending at t - d
   std::span<const ExactSum> exact_sums;    ///< the same as ExactSum, when kExactSums (or empty)
@@ -157,7 +176,8 @@ class LagCovariance {
 
   /// Partner words kept: the packed samples, padded for the shifted rows' whole-line reads.
   [[nodiscard]] static constexpr std::size_t packed_words(const LagCovarianceConfig& c) {
-    return c.window_cache ? c.every + shifted_stride(c.max_lag) + 16 : packed_length(c);
+    const std::size_t rows = c.every + shifted_stride(c.max_lag) + 16;
+    return c.window_cache && rows > packed_length(c) ? rows : packed_length(c);
   }
 
   /// Words in front of the partner's packed words, for sliding them (see prepare_partner).
@@ -165,9 +185,14 @@ class LagCovariance {
     return kSlidePackedPartner ? kPartnerSlack : 0;
   }
 
-  /// Partner words a catch-up can read: 2T lags plus K pending samples.
+  /// Partner words packed: what a catch-up can read, 2T lags plus K pending samples; and
+  /// without the raw copy (kPartnerRaw) at least w, for the first window's statistics,
+  /// and lag_stride(T), for their last block of 8 lags.
   [[nodiscard]] static constexpr std::size_t packed_length(const LagCovarianceConfig& c) {
-    return 2 * c.max_lag + c.every;
+    const std::size_t catch_up = 2 * c.max_lag + c.every;
+    if (kPartnerRaw) return catch_up;
+    const std::size_t stats = c.window > lag_stride(c.max_lag) ? c.window : lag_stride(c.max_lag);
+    return stats > catch_up ? stats : catch_up;
   }
 
   [[nodiscard]] static constexpr std::size_t required_bytes(const LagCovarianceConfig& c) {
@@ -178,7 +203,7 @@ class LagCovariance {
            arena_bytes<std::int32_t>(pairs * stride) +              // lag sums
            arena_bytes<std::int64_t>(pairs) +                       // per-pair reference time
            2 * arena_bytes<std::int32_t>(c.sensors) +               // reference-window sums
-           arena_bytes<std::int16_t>(depth) +                       // partner raw, newest first
+           arena_bytes<std::int16_t>(kPartnerRaw ? depth : 0) +     // partner raw, newest first
            arena_bytes<std::uint32_t>(packed_words(c) + 8 + packed_slack_words()) +  // partner
                                                                     // packed, 64-aligned
            arena_bytes<std::int32_t>(stride + kPartnerSlack) +      // partner window sums
