@@ -189,6 +189,14 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       } else {
         return err.fail("--method '", value, "': expected paper or robust");
       }
+    } else if (option == "--tdoa") {
+      if (std::string_view(value) == "paper") {
+        c.tdoa = dsp::TdoaRule::paper_argmax;
+      } else if (std::string_view(value) == "confident") {
+        c.tdoa = dsp::TdoaRule::confident;
+      } else {
+        return err.fail("--tdoa '", value, "': expected paper or confident");
+      }
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

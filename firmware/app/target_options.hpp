@@ -12,8 +12,10 @@
 //     --sensors N           n; must match the stream's header (default: the header's)
 //     --window W --max-lag T --every K --learning-rate L --epsilon E --dims D
 //                           the method (defaults: the paper's I-a, dsp::EstimatorConfig{})
-//     --method paper|robust the similarity (default paper: the smoothed curves of robust
-//                           need more RAM than the I-a and I-b images have)
+//     --method paper|robust the similarity and TDOA rule (default paper: the smoothed
+//                           curves of robust need more RAM than the I-a and I-b images have)
+//     --tdoa paper|confident the TDOA rule alone (confident: 1,216 B more arena at I-a;
+//                           fits the I-b image's arena, not the I-a image's)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //
 // Floats (L, E) are decimals of at most 7 significant digits with an exponent within

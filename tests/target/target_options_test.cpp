@@ -58,6 +58,20 @@ TEST(TargetOptions, MethodSelectsTheSimilarity) {
   EXPECT_NE(std::string(bad.error).find("expected paper or robust"), std::string::npos) << bad.error;
 }
 
+TEST(TargetOptions, TdoaSelectsTheRuleAloneAndMethodSetsBoth) {
+  EXPECT_EQ(parse("image.elf").options.config.tdoa, dsp::TdoaRule::paper_argmax);
+  const Parsed confident = parse("image.elf --tdoa confident");
+  EXPECT_EQ(confident.options.config.tdoa, dsp::TdoaRule::confident);
+  EXPECT_EQ(confident.options.config.similarity, dsp::Similarity::paper_mean);
+  EXPECT_EQ(parse("image.elf --method robust").options.config.tdoa, dsp::TdoaRule::confident);
+  EXPECT_EQ(parse("image.elf --method robust --tdoa paper").options.config.tdoa,
+            dsp::TdoaRule::paper_argmax);
+  const Parsed bad = parse("image.elf --tdoa argmax");
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(std::string(bad.error).find("expected paper or confident"), std::string::npos)
+      << bad.error;
+}
+
 TEST(TargetOptions, EveryOption) {
   const Parsed p = parse(
       "image.elf bench --stream /data/ia.csv --dump /tmp/out.txt --steps 3000 --publish-every 0 "
