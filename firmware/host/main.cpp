@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "app/application.hpp"
+#include "app/event_csv_sink.hpp"
 #include "app/schema_text_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/can_protocol/can_map.hpp"
@@ -397,17 +398,11 @@ void write_outputs(const fs::path& dir, const std::vector<RunResult>& runs, cons
     write_matrix(dir / ("similarity_" + tag + ".csv"), s.similarity, n);
   }
   {
-    std::ofstream out(dir / "events.csv");
-    out << "sequence,step,kind,label,parts,sensors\n";
-    for (const dsp::MorphologyEvent& e : first.events) {
-      out << e.sequence << ',' << e.sample << ','
-          << (e.kind == dsp::MorphologyEvent::Kind::split ? "split" : "merge") << ','
-          << static_cast<unsigned>(e.label) << ',' << static_cast<unsigned>(e.parts) << ',';
-      const char* sep = "";
-      for (std::size_t k = 0; k < 64; ++k)
-        if ((e.members >> k) & 1U) { out << sep << k; sep = " "; }
-      out << '\n';
-    }
+    std::FILE* out = std::fopen((dir / "events.csv").c_str(), "w");
+    if (out == nullptr) throw std::runtime_error("cannot write " + (dir / "events.csv").string());
+    firmware::write_event_csv_header(out);
+    for (const dsp::MorphologyEvent& e : first.events) firmware::write_event_csv_row(out, e);
+    std::fclose(out);
   }
   if (!first.cluster_rows.empty()) {
     std::ofstream out(dir / "clusters.csv");

@@ -4,13 +4,16 @@
 //
 //   bodyschema-can --iface vcan0 [--can-map robot.toml | --sensors 12 [--fd]]
 //                  [--params ia_avoid] [--schema-log out.log] [--schema-csv out.csv]
+//                  [--events-csv events.csv] [--method paper] [--learning-rate L] [--epsilon E]
 //   bodyschema-can --candump capture.log ...      replay a capture (no bus)
 //   bodyschema-can --scenario ia_avoid ...        the direct host run: the simulator
 //                                                 as the source, same sinks
 //
 // The schema goes to --schema-iface (default: the --iface), to a candump log
 // (--schema-log: with a CAN output, exactly the frames sent, as sent) and/or as CSV of
-// the wire values (--schema-csv). A heartbeat (status
+// the wire values (--schema-csv); morphology events go out as BS_Event frames with the
+// publication after them, and --events-csv writes them as the estimator reported them.
+// A heartbeat (status
 // frames) is sent after --heartbeat-ms without a publication. SIGINT/SIGTERM stop it
 // cleanly; --idle-exit-ms stops it when the bus has been quiet that long.
 // --summary FILE writes the counters as key=value lines.
@@ -27,6 +30,7 @@
 
 #include "app/application.hpp"
 #include "host_arena.hpp"
+#include "app/event_csv_sink.hpp"
 #include "app/schema_csv_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/can_protocol/can_map_file.hpp"
@@ -81,7 +85,8 @@ class TeeSink final : public hal::SchemaSink {
 
 int main(int argc, char** argv) {
   CLI::App cli{"bodyschema-can: the firmware on CAN (samples from sensor frames, schema to CAN)"};
-  std::string iface, candump_file, scenario_name, map_file, params, schema_iface, schema_log, schema_csv, summary;
+  std::string iface, candump_file, scenario_name, map_file, params, schema_iface, schema_log, schema_csv, summary,
+      events_csv;
   std::uint16_t sensors = 0;
   bool fd = false;
   bool no_kernel_filter = false;
@@ -90,6 +95,8 @@ int main(int argc, char** argv) {
   std::uint64_t max_samples = 0;
   std::optional<std::uint64_t> steps, seed;
   std::optional<std::uint8_t> dims;
+  std::optional<std::string> method;
+  std::optional<float> learning_rate, epsilon;
   auto* src = cli.add_option_group("source");
   src->add_option("--iface", iface, "CAN interface with the sensor frames (e.g. vcan0)");
   src->add_option("--candump", candump_file, "replay a candump -l log instead of a bus");
@@ -105,9 +112,14 @@ int main(int argc, char** argv) {
   cli.add_option("--steps", steps, "--scenario: steps to simulate");
   cli.add_option("--seed", seed, "--scenario: seed");
   cli.add_option("--dims", dims, "MDS output dimension")->check(CLI::IsMember({2, 3}));
+  cli.add_option("--method", method, "robust (default) or paper (eq. 8 smoothed by eq. 9)")
+      ->check(CLI::IsMember({"robust", "paper"}));
+  cli.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
+  cli.add_option("--epsilon", epsilon, "clustering threshold (eq. 10)");
   cli.add_option("--schema-iface", schema_iface, "CAN interface for the schema frames (default: --iface; 'none')");
   cli.add_option("--schema-log", schema_log, "also write the schema frames as a candump -l log");
   cli.add_option("--schema-csv", schema_csv, "also write each publication as CSV of the wire values");
+  cli.add_option("--events-csv", events_csv, "also write the morphology events (splits, merges) as CSV");
   cli.add_option("--publish-every", publish_every, "samples between publications");
   cli.add_option("--max-samples", max_samples, "stop after this many samples");
   cli.add_option("--idle-exit-ms", idle_exit_ms, "CAN: stop after this long without sample frames (0: never)");
@@ -140,6 +152,12 @@ int main(int argc, char** argv) {
       config = host_sim::estimator_config(m, config.sensor_count);
     }
     if (dims) config.dims = *dims;
+    if (method) config.similarity = *method == "paper" ? dsp::Similarity::paper_mean : dsp::Similarity::smoothed_curve;
+    if (learning_rate) config.learning_rate = *learning_rate;
+    if (epsilon) config.epsilon = *epsilon;
+    // Publications are 100 samples (10 clustering updates at K = 10) apart; the CAN sink
+    // sends at most 8 events with one, and carries the rest to the next.
+    config.event_capacity = 32;
 
     // The source.
     std::unique_ptr<host_sim::SimulatedSource> sim;
@@ -192,6 +210,8 @@ int main(int argc, char** argv) {
     std::unique_ptr<hal::candump::CandumpSchemaSink> log_sink;
     std::FILE* csv = nullptr;
     std::unique_ptr<SchemaCsvSink> csv_sink;
+    std::FILE* events_file = nullptr;
+    std::unique_ptr<firmware::EventCsvSink> events_sink;
     TeeSink tee;
     const bool to_can = !schema_iface.empty() && schema_iface != "none";
     if (to_can) {
@@ -232,6 +252,15 @@ int main(int argc, char** argv) {
       }
       csv_sink = std::make_unique<SchemaCsvSink>(csv);
       tee.add(csv_sink.get());
+    }
+    if (!events_csv.empty()) {
+      events_file = std::fopen(events_csv.c_str(), "w");
+      if (events_file == nullptr) {
+        std::cerr << "bodyschema-can: cannot write " << events_csv << "\n";
+        return 2;
+      }
+      events_sink = std::make_unique<firmware::EventCsvSink>(events_file);
+      tee.add(events_sink.get());
     }
 
     if (const dsp::Status st = dsp::validate(config); st != dsp::Status::ok) {
@@ -299,6 +328,7 @@ int main(int argc, char** argv) {
     if (!warnings.empty()) std::cerr << warnings;
     log_writer.close();
     if (csv != nullptr) std::fclose(csv);
+    if (events_file != nullptr) std::fclose(events_file);
 
     // Summary.
     const dsp::EstimatorCounters& c = estimator.counters();
@@ -306,7 +336,8 @@ int main(int argc, char** argv) {
     std::vector<std::pair<std::string, unsigned long long>> kv = {
         {"samples", c.samples}, {"evaluations", c.evaluations}, {"mds_updates", c.mds_updates},
         {"samples_missing", s.samples_missing}, {"gaps", s.gaps}, {"malformed", s.malformed},
-        {"overruns", s.overruns}, {"samples_held", app.samples_held()}};
+        {"overruns", s.overruns}, {"samples_held", app.samples_held()},
+        {"morphology_events", estimator.morphology_event_count()}};
     const hal::can::AssemblerStats* a = source == &can_source ? &can_source.can_stats()
                                         : source == &replay   ? &replay.can_stats()
                                                               : nullptr;
@@ -325,7 +356,8 @@ int main(int argc, char** argv) {
     if (to_can) {
       kv.insert(kv.end(), {{"publications", can_sink.stats().publications}, {"deferred", can_sink.stats().deferred},
                            {"heartbeats", can_sink.stats().heartbeats}, {"schema_frames_sent", can_sink.stats().frames_sent},
-                           {"tx_busy", can_sink.bus_stats().tx_busy}, {"schema_frames_unsent", can_sink.queued()}});
+                           {"tx_busy", can_sink.bus_stats().tx_busy}, {"schema_frames_unsent", can_sink.queued()},
+                           {"events_sent", can_sink.events_sent()}});
     }
     std::FILE* out = summary.empty() ? stderr : std::fopen(summary.c_str(), "w");
     if (out != nullptr) {

@@ -70,7 +70,7 @@ if(CAN_TOOLS AND NOT BODYSCHEMA_SANITIZE)
   foreach(check sensor_to_schema candump_capture canplayer_replay foreign_traffic_ignored
                 python_can_receives_schema lost_and_malformed_frames interface_down_up_recreated
                 clear_interface_errors transmit_queue_full error_frames_counted
-                receive_overflow_counted can_fd_live)
+                receive_overflow_counted can_fd_live morphology_events_on_bus)
     add_test(NAME can_vcan.${check} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_result.sh ${VCAN_OUT} ${check})
     set_tests_properties(can_vcan.${check} PROPERTIES LABELS "vcan;can" FIXTURES_REQUIRED can_vcan
       SKIP_RETURN_CODE 77)

@@ -3,8 +3,15 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <fstream>
+#include <random>
+#include <regex>
 #include <sstream>
+#include <string>
+#include <vector>
+
+#include "hal/can_protocol/schema_codec.hpp"
 
 namespace bodyschema::hal::can {
 namespace {
@@ -75,6 +82,91 @@ TEST(Dbc, TheCommittedFileIsTheGeneratedOne) {
   std::stringstream ss;
   ss << in.rdbuf();
   EXPECT_EQ(ss.str(), generated) << "regenerate with CAN_UPDATE_DBC=1 after an intended protocol change";
+}
+
+// A signal of the generated DBC, as a DBC reader sees it (Intel byte order only).
+struct DbcSignal {
+  std::string name;
+  int mux = -1;          // -1: always present; otherwise the multiplexor value it needs
+  bool multiplexor = false;
+  unsigned start = 0;
+  unsigned length = 0;
+};
+
+std::vector<DbcSignal> dbc_signals(const std::string& dbc, const std::string& message_header) {
+  std::vector<DbcSignal> out;
+  const std::size_t at = dbc.find(message_header);
+  if (at == std::string::npos) return out;
+  std::istringstream in(dbc.substr(at));
+  std::string line;
+  std::getline(in, line);  // the BO_ line
+  const std::regex sg(R"(^ SG_ (\w+) (M |m(\d+) )?: (\d+)\|(\d+)@1\+ \(1,0\) .*$)");
+  while (std::getline(in, line) && !line.empty()) {
+    std::smatch m;
+    if (!std::regex_match(line, m, sg)) {
+      ADD_FAILURE() << "not an unsigned Intel signal: " << line;
+      continue;
+    }
+    DbcSignal s;
+    s.name = m[1];
+    s.multiplexor = m[2] == "M ";
+    if (m[3].matched) s.mux = std::stoi(m[3]);
+    s.start = static_cast<unsigned>(std::stoul(m[4]));
+    s.length = static_cast<unsigned>(std::stoul(m[5]));
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::uint64_t raw_value(const CanFrame& f, const DbcSignal& s) {
+  std::uint64_t payload = 0;
+  for (std::size_t b = 0; b < 8; ++b) payload |= std::uint64_t{f.data[b]} << (8 * b);
+  const std::uint64_t mask = s.length >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << s.length) - 1U;
+  return (payload >> s.start) & mask;
+}
+
+TEST(Dbc, TheEventMessageDecodesToWhatTheEncoderPutIn) {
+  const std::string d = default_dbc_text();
+  const std::vector<DbcSignal> signals = dbc_signals(d, "BO_ 1283 BS_Event: 8 BodySchema");
+  ASSERT_EQ(signals.size(), 8U) << "BS_Event missing from the DBC or changed";
+  std::mt19937_64 rng(17);
+  for (const std::size_t n : {12U, 48U, 64U}) {
+    for (int trial = 0; trial < 200; ++trial) {
+      dsp::MorphologyEvent e;
+      e.sequence = rng() % 100000 + 1;
+      e.sample = rng();
+      e.members = n == 64 ? rng() : rng() & ((std::uint64_t{1} << n) - 1U);
+      e.label = static_cast<std::uint8_t>(rng() % n);
+      e.parts = static_cast<std::uint8_t>(2 + rng() % 63);
+      e.kind = rng() % 2 != 0 ? dsp::MorphologyEvent::Kind::merge : dsp::MorphologyEvent::Kind::split;
+      std::array<CanFrame, 3> frames{};
+      const std::size_t count = encode_event(e, n, kDefaultSchemaBaseId, false, frames);
+      ASSERT_EQ(count, event_frame_count(n));
+      std::uint64_t members = 0;
+      for (std::size_t k = 0; k < count; ++k) {
+        const CanFrame& f = frames[k];
+        ASSERT_EQ(f.id, 1283U);
+        std::uint64_t page = 99;
+        for (const DbcSignal& s : signals)
+          if (s.multiplexor) page = raw_value(f, s);
+        ASSERT_EQ(page, k);
+        for (const DbcSignal& s : signals) {
+          if (s.mux >= 0 && static_cast<std::uint64_t>(s.mux) != page) continue;
+          const std::uint64_t v = raw_value(f, s);
+          if (s.name == "Sequence") EXPECT_EQ(v, e.sequence % 256);
+          else if (s.name == "Parts") EXPECT_EQ(v, e.parts);
+          else if (s.name == "Kind") EXPECT_EQ(v, e.kind == dsp::MorphologyEvent::Kind::merge ? 1U : 0U);
+          else if (s.name == "Label") EXPECT_EQ(v, e.label);
+          else if (s.name == "Sample") EXPECT_EQ(v, e.sample & 0xFFFF'FFFFULL);
+          else if (s.name == "MembersLow") members |= v;
+          else if (s.name == "MembersHigh") members |= v << 48;
+          else if (s.name != "Page") ADD_FAILURE() << "unexpected signal " << s.name;
+        }
+      }
+      EXPECT_EQ(members, e.members) << "n " << n;
+    }
+  }
+  EXPECT_NE(d.find("VAL_ 1283 Kind 1 \"merge\" 0 \"split\" ;"), std::string::npos);
 }
 
 TEST(Dbc, DescribesEveryFrameOfAMap) {

@@ -1,8 +1,11 @@
 // The CAN protocol's codec: 12-bit packing, frame lengths, maps, schema frames.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "hal/can_protocol/can_map.hpp"
@@ -186,6 +189,181 @@ TEST(SchemaCodec, PublicationLayout) {
   EXPECT_EQ(hb.data[4] | (hb.data[5] << 8) | (hb.data[6] << 16), 123456);
   std::array<CanFrame, 10> small{};
   EXPECT_EQ(encode_schema(s, link, 0, 0x500, false, small), 0U);
+}
+
+dsp::MorphologyEvent random_event(std::mt19937& rng, std::uint64_t sequence, std::size_t sensors) {
+  dsp::MorphologyEvent e;
+  e.sequence = sequence;
+  e.sample = (std::uint64_t{rng()} << 32) | rng();
+  const std::uint64_t all = sensors >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << sensors) - 1U;
+  e.members = ((std::uint64_t{rng()} << 32) | rng()) & all;
+  e.label = static_cast<std::uint8_t>(rng() % sensors);
+  e.parts = static_cast<std::uint8_t>(2 + rng() % 63);
+  e.kind = rng() % 2 == 0 ? dsp::MorphologyEvent::Kind::split : dsp::MorphologyEvent::Kind::merge;
+  return e;
+}
+
+void expect_event(const dsp::MorphologyEvent& got, const dsp::MorphologyEvent& want, const std::string& what) {
+  EXPECT_EQ(got.sequence, want.sequence) << what;
+  EXPECT_EQ(got.sample, want.sample & 0xFFFF'FFFFULL) << what;  // u32 on the wire
+  EXPECT_EQ(got.members, want.members) << what;
+  EXPECT_EQ(got.label, want.label) << what;
+  EXPECT_EQ(got.parts, want.parts) << what;
+  EXPECT_EQ(got.kind, want.kind) << what;
+}
+
+TEST(EventCodec, EveryFieldRoundTripsForEverySensorCount) {
+  std::mt19937 rng(7);
+  for (const std::size_t n : {2U, 12U, 24U, 47U, 48U, 49U, 64U}) {
+    EventReceiver rx(n);
+    for (std::uint64_t seq = 1; seq <= 600; ++seq) {  // wraps the 8-bit counter twice
+      const dsp::MorphologyEvent e = random_event(rng, seq, n);
+      std::array<CanFrame, 3> f{};
+      ASSERT_EQ(encode_event(e, n, 0x500, false, f), event_frame_count(n));
+      ASSERT_EQ(event_frame_count(n), n > 48 ? 3U : 2U);
+      for (std::size_t k = 0; k < event_frame_count(n); ++k) {
+        EXPECT_EQ(f[k].id, 0x503U);
+        EXPECT_EQ(f[k].len, 8);
+        EXPECT_EQ(f[k].data[0], k);                  // the page
+        EXPECT_EQ(f[k].data[1], seq % 256);          // the sequence, in every page
+        const bool last = k + 1 == event_frame_count(n);
+        ASSERT_EQ(rx.push(f[k]), last) << "n " << n << ", event " << seq << ", page " << k;
+      }
+      expect_event(rx.event(), e, "n " + std::to_string(n) + ", event " + std::to_string(seq));
+    }
+    EXPECT_EQ(rx.received(), 600U);
+    EXPECT_EQ(rx.lost(), 0U);
+    EXPECT_EQ(rx.malformed(), 0U);
+  }
+}
+
+TEST(EventCodec, HeaderLayoutIsTheDocumentedOne) {
+  dsp::MorphologyEvent e;
+  e.sequence = 258;
+  e.sample = 0x1'2345'6789ULL;
+  e.members = (std::uint64_t{1} << 63) | 0x0000'8000'0000'0005ULL;
+  e.label = 9;
+  e.parts = 3;
+  e.kind = dsp::MorphologyEvent::Kind::merge;
+  std::array<CanFrame, 3> f{};
+  ASSERT_EQ(encode_event(e, 64, 0x12345, true, f), 3U);
+  EXPECT_EQ(f[0].id, 0x12348U);
+  EXPECT_TRUE(f[0].extended());
+  const std::array<std::uint8_t, 8> head{0, 2, 0x83, 9, 0x89, 0x67, 0x45, 0x23};
+  const std::array<std::uint8_t, 8> low{1, 2, 0x05, 0, 0, 0, 0, 0x80};
+  const std::array<std::uint8_t, 8> high{2, 2, 0, 0x80, 0, 0, 0, 0};
+  EXPECT_TRUE(std::equal(head.begin(), head.end(), f[0].data.begin()));
+  EXPECT_TRUE(std::equal(low.begin(), low.end(), f[1].data.begin()));
+  EXPECT_TRUE(std::equal(high.begin(), high.end(), f[2].data.begin()));
+  EventFrame d;
+  EXPECT_EQ(decode_event_frame(f[0], 0x12345, false, d), DecodeStatus::other_id);  // standard expected
+  EXPECT_EQ(decode_event_frame(f[0], 0x12345, true, d), DecodeStatus::ok);
+  EXPECT_EQ(d.kind, dsp::MorphologyEvent::Kind::merge);
+  EXPECT_EQ(d.parts, 3);
+  EXPECT_EQ(d.sample, 0x2345'6789U);
+}
+
+TEST(EventReceiver, CountsLostEventsAndRejectsMalformedFrames) {
+  std::mt19937 rng(3);
+  EventReceiver rx(12);
+  std::vector<CanFrame> frames;
+  for (std::uint64_t seq = 1; seq <= 10; ++seq) {
+    std::array<CanFrame, 2> f{};
+    ASSERT_EQ(encode_event(random_event(rng, seq, 12), 12, 0x500, false, f), 2U);
+    frames.insert(frames.end(), f.begin(), f.end());
+  }
+  std::vector<std::uint64_t> got;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    if (k == 5) continue;                          // event 3 loses its member page
+    if (k == 12 || k == 13) continue;              // event 7 is lost whole
+    if (rx.push(frames[k])) got.push_back(rx.event().sequence);
+    if (k == 1) {
+      EXPECT_FALSE(rx.push(frames[k]));  // a repeated page adds nothing
+    }
+  }
+  EXPECT_EQ(got, (std::vector<std::uint64_t>{1, 2, 4, 5, 6, 8, 9, 10}));
+  EXPECT_EQ(rx.lost(), 2U);
+  CanFrame bad = frames[0];
+  bad.len = 7;
+  EXPECT_FALSE(rx.push(bad));
+  bad = frames[0];
+  bad.data[0] = 3;  // no such page
+  EXPECT_FALSE(rx.push(bad));
+  EXPECT_EQ(rx.malformed(), 2U);
+  CanFrame other = frames[0];
+  other.id = 0x502;
+  EXPECT_FALSE(rx.push(other));
+  EXPECT_EQ(rx.malformed(), 2U);
+  EXPECT_EQ(rx.received(), 8U);
+}
+
+TEST(EventReceiver, ALateListenerCountsTheEventsBeforeItAsLost) {
+  std::mt19937 rng(5);
+  EventReceiver rx(12);
+  std::array<CanFrame, 2> f{};
+  ASSERT_EQ(encode_event(random_event(rng, 256, 12), 12, 0x500, false, f), 2U);  // counter 0
+  EXPECT_FALSE(rx.push(f[0]));
+  EXPECT_TRUE(rx.push(f[1]));
+  EXPECT_EQ(rx.event().sequence, 256U);
+  EXPECT_EQ(rx.lost(), 255U);
+}
+
+TEST(SchemaCodec, EventsGoOutOnceOldestFirstBeforeThePositions) {
+  std::vector<float> pos;
+  std::vector<std::uint8_t> labels;
+  SchemaSnapshot s = snapshot(pos, labels, 12, 2);
+  std::mt19937 rng(11);
+  // A ring of 4 in ring order: sequences 5, 6, 3, 4 (3 is the oldest kept).
+  std::vector<dsp::MorphologyEvent> ring = {random_event(rng, 5, 12), random_event(rng, 6, 12),
+                                            random_event(rng, 3, 12), random_event(rng, 4, 12)};
+  s.morphology_events = ring;
+  s.morphology_event_count = 6;
+  std::array<CanFrame, publication_frame_capacity(64)> out{};
+  std::uint64_t sent = 1;  // 1 went out before; 2 left the ring unsent
+  std::size_t n = encode_publication(s, {}, 4, 0x500, false, sent, out);
+  ASSERT_EQ(n, 4 * 2 + schema_frame_count(12));
+  EXPECT_EQ(sent, 6U);
+  EventReceiver rx(12);
+  std::vector<std::uint64_t> got;
+  for (std::size_t k = 0; k < 8; ++k) {
+    EXPECT_EQ(out[k].id, 0x503U) << k;
+    if (rx.push(out[k])) got.push_back(rx.event().sequence);
+  }
+  EXPECT_EQ(got, (std::vector<std::uint64_t>{3, 4, 5, 6}));
+  expect_event(rx.event(), ring[1], "event 6");
+  EXPECT_EQ(out[8].id, 0x510U);     // then the publication as encode_schema makes it
+  EXPECT_EQ(out[n - 1].id, 0x500U);  // heartbeat last
+  // The next publication has no event to send.
+  n = encode_publication(s, {}, 5, 0x500, false, sent, out);
+  EXPECT_EQ(n, schema_frame_count(12));
+  EXPECT_EQ(out[0].id, 0x510U);
+  // Too small an output: nothing encoded, nothing marked sent.
+  std::array<CanFrame, schema_frame_count(12)> small{};
+  std::uint64_t unsent = 0;
+  EXPECT_EQ(encode_publication(s, {}, 0, 0x500, false, unsent, small), 0U);
+  EXPECT_EQ(unsent, 0U);
+}
+
+TEST(SchemaCodec, AtMostEightEventsPerPublicationTheRestInTheNext) {
+  std::vector<float> pos;
+  std::vector<std::uint8_t> labels;
+  SchemaSnapshot s = snapshot(pos, labels, 64, 2);
+  std::mt19937 rng(13);
+  std::vector<dsp::MorphologyEvent> ring;
+  for (std::uint64_t q = 1; q <= 11; ++q) ring.push_back(random_event(rng, q, 64));
+  s.morphology_events = ring;
+  s.morphology_event_count = 11;
+  std::array<CanFrame, publication_frame_capacity(64)> out{};
+  std::uint64_t sent = 0;
+  EXPECT_EQ(encode_publication(s, {}, 0, 0x500, false, sent, out), 8 * 3 + schema_frame_count(64));
+  EXPECT_EQ(sent, 8U);
+  EXPECT_EQ(encode_publication(s, {}, 1, 0x500, false, sent, out), 3 * 3 + schema_frame_count(64));
+  EXPECT_EQ(sent, 11U);
+  // A ring that keeps nothing (the MCU images): the count moves on, no frame.
+  s.morphology_events = {};
+  s.morphology_event_count = 14;
+  EXPECT_EQ(encode_publication(s, {}, 2, 0x500, false, sent, out), schema_frame_count(64));
+  EXPECT_EQ(sent, 14U);
 }
 
 TEST(SchemaCodec, BeforeTheFirstMdsEveryPositionIsNone) {

@@ -5,9 +5,12 @@ values we sent, and tshark dissects the logs.
     check_clients.py DIR --dbc hal/can_protocol/bodyschema.dbc [--capture]
 
 DIR holds node_sent.log + node.csv (the sensor frames our node sent and the codes it
-sent), direct_schema.log + direct.csv (schema frames and the wire values), and
+sent), direct_schema.log + direct.csv (schema frames and the wire values),
+events_schema.log + events_direct.csv (a run whose clustering changes: its schema
+frames with the morphology event frames, and the events the estimator reported), and
 optionally fd_sent.log. With --capture, the frames decoded are the ones candump
-captured on the bus in the vcan suite (capture.log, schema values in can.csv).
+captured on the bus in the vcan suite (capture.log, schema values in can.csv;
+events_capture.log for the events).
 Prints PASS/FAIL per check; exits 1 on any failure, 77 when a client is missing
 (a failure when CI=true).
 """
@@ -74,7 +77,7 @@ def main():
 
     # 1. python-can reads our logs.
     for path in [os.path.join(d, "node_sent.log"), os.path.join(d, "direct_schema.log"),
-                 os.path.join(d, "fd_sent.log")]:
+                 os.path.join(d, "fd_sent.log"), os.path.join(d, "events_schema.log")]:
         if not os.path.exists(path):
             continue
         mine = our_lines(path)
@@ -147,6 +150,47 @@ def main():
             heartbeats += 1
     check("canmatrix_decodes_schema_frames", positions == len(want) and heartbeats >= len(by_pub) and not bad,
           f"{positions} positions for {len(want)} rows, {heartbeats} heartbeats; {bad[:3]}")
+
+    # 2b. canmatrix decodes the morphology event frames (BS_Event, multiplexed by Page)
+    # into the events the estimator reported (events.csv of the direct run).
+    events_log = os.path.join(d, "events_capture.log" if a.capture else "events_schema.log")
+    events_csv = os.path.join(d, "events_direct.csv")
+    if not (os.path.exists(events_log) and os.path.exists(events_csv)):
+        check("canmatrix_decodes_event_frames", False, f"{events_log} or {events_csv} is missing")
+    else:
+        with open(events_csv) as f:
+            want = list(csv.DictReader(f))
+        joined = {}
+        order = []
+        for ident, ext, fd, data in our_lines(events_log):
+            if ident != 0x503:
+                continue
+            sig = db.frame_by_id(canmatrix.ArbitrationId(ident, extended=ext)).decode(data)
+            seq = int(sig["Sequence"].raw_value)
+            if seq not in joined or int(sig["Page"].raw_value) == 0 and "Kind" in joined[seq]:
+                joined[seq] = {"members": 0}
+                order.append(seq)
+            e = joined[seq]
+            page = int(sig["Page"].raw_value)
+            if page == 0:
+                for k in ("Kind", "Parts", "Label", "Sample"):
+                    e[k] = int(sig[k].raw_value)
+                e["kind_name"] = str(sig["Kind"].phys_value)
+            elif page == 1:
+                e["members"] |= int(sig["MembersLow"].raw_value)
+            elif page == 2:
+                e["members"] |= int(sig["MembersHigh"].raw_value) << 48
+        got = [joined[q] for q in order]
+        bad = []
+        for r, e in zip(want, got):
+            members = sum(1 << int(k) for k in r["sensors"].split())
+            exp = (int(r["sequence"]) % 256, int(r["step"]) % 2**32, r["kind"], int(r["label"]), int(r["parts"]), members)
+            have = (order[got.index(e)], e.get("Sample"), "merge" if e.get("Kind") == 1 else "split",
+                    e.get("Label"), e.get("Parts"), e["members"])
+            if exp != have:
+                bad.append(f"event {r['sequence']}: {have} != {exp}")
+        check("canmatrix_decodes_event_frames", len(want) > 0 and len(got) == len(want) and not bad,
+              f"{len(got)} events decoded from {events_log}, {len(want)} in {events_csv}; {bad[:3]}")
 
     # 3. tshark dissects our logs.
     tshark = shutil.which("tshark")

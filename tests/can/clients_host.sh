@@ -10,4 +10,8 @@ rm -rf "$OUT"; mkdir -p "$OUT"; cd "$OUT"
 "$B/host_sim/tools/bodyschema-can-node" ia_avoid --steps 200 --fd --log fd_sent.log 2> fd_node.err
 "$B/firmware/host_can/bodyschema-can" --candump node_sent.log --params ia_avoid --schema-log direct_schema.log \
   --schema-csv direct.csv 2> fw.err
+# A clustering that changes within 1000 steps (the paper's similarity, lambda = 0.05,
+# epsilon = 0.3: 16 splits and merges), so there are morphology event frames to decode.
+"$B/firmware/host_can/bodyschema-can" --candump node_sent.log --params ia_avoid --method paper --learning-rate 0.05 \
+  --epsilon 0.3 --schema-log events_schema.log --events-csv events_direct.csv 2> events_fw.err
 exec /usr/bin/python3 "$S/tests/can/check_clients.py" "$OUT" --dbc "$S/hal/can_protocol/bodyschema.dbc"

@@ -25,7 +25,12 @@ TEST(CanNoHeap, EncodeDecodeParseFormat) {
   snap.dims = 2;
   snap.positions = pos;
   snap.labels = labels;
-  std::array<can::CanFrame, can::schema_frame_count(24)> out{};
+  std::array<dsp::MorphologyEvent, 4> ring{};
+  snap.morphology_events = ring;
+  std::array<can::CanFrame, can::publication_frame_capacity(24)> out{};
+  std::uint64_t events_sent = 0;
+  can::EventReceiver events(24);
+  std::size_t events_received = 0;
   const std::string line = "(1700000000.000100) vcan0 100#0112345678AB00\n";
   char buf[candump::kMaxFormattedLine + 1];
   test::AllocationScope scope;
@@ -39,13 +44,19 @@ TEST(CanNoHeap, EncodeDecodeParseFormat) {
       a.push(cf, i * 1000);
       while (a.pop(f)) ++delivered;
     }
-    if (i % 100 == 0) (void)can::encode_schema(snap, {}, 0, 0x500, false, out);
+    if (i % 100 == 0) {
+      ring[(i / 100) % ring.size()].sequence = i / 100 + 1;  // one new event per publication
+      snap.morphology_event_count = i / 100 + 1;
+      const std::size_t n = can::encode_publication(snap, {}, 0, 0x500, false, events_sent, out);
+      for (std::size_t k = 0; k < n; ++k) events_received += events.push(out[k]) ? 1U : 0U;
+    }
     candump::Record r;
     (void)candump::parse_line(line, r);
     (void)candump::format_line(r, buf, sizeof buf);
   }
   EXPECT_EQ(scope.allocations(), 0U);
   EXPECT_GT(delivered, 1990U);
+  EXPECT_EQ(events_received, 20U);
 }
 
 }  // namespace

@@ -323,6 +323,47 @@ TEST(SocketCanSchemaSink, AFullTransmitQueueDelaysButLosesNothing) {
   EXPECT_EQ(hb2.data[4], 3);  // samples of the third snapshot: the second was never sent
 }
 
+can::CanFrame from_kernel(const canfd_frame& k) {
+  can::CanFrame f;
+  f.id = k.can_id & CAN_SFF_MASK;
+  f.len = k.len;
+  std::memcpy(f.data.data(), k.data, k.len);
+  return f;
+}
+
+TEST(SocketCanSchemaSink, MorphologyEventsGoOutOnceWithTheNextPublication) {
+  FakeCanScope s;
+  SocketCanSchemaSink sink(FakeCan::ops);
+  ASSERT_TRUE(sink.open("vcan0"));
+  std::vector<float> pos;
+  std::vector<std::uint8_t> labels;
+  SchemaSnapshot snap = snapshot_of(pos, labels, 12, 1);
+  dsp::MorphologyEvent e;
+  e.sequence = 1;
+  e.sample = 338;
+  e.members = 0x300;
+  e.label = 8;
+  e.parts = 2;
+  e.kind = dsp::MorphologyEvent::Kind::merge;
+  snap.morphology_events = std::span<const dsp::MorphologyEvent>(&e, 1);
+  snap.morphology_event_count = 1;
+  const std::size_t per = can::schema_frame_count(12);
+  ASSERT_EQ(sink.publish(snap), PublishStatus::ok);
+  ASSERT_EQ(s.can.tx_count, per + 2);
+  EXPECT_EQ(s.can.tx[0].can_id, 0x503U);
+  EXPECT_EQ(s.can.tx[1].can_id, 0x503U);
+  EXPECT_EQ(s.can.tx[2].can_id, 0x510U);
+  can::EventReceiver rx(12);
+  EXPECT_FALSE(rx.push(from_kernel(s.can.tx[0])));
+  ASSERT_TRUE(rx.push(from_kernel(s.can.tx[1])));
+  EXPECT_EQ(rx.event().members, 0x300U);
+  EXPECT_EQ(rx.event().sample, 338U);
+  EXPECT_EQ(sink.events_sent(), 1U);
+  ASSERT_EQ(sink.publish(snap), PublishStatus::ok);  // the same event is not sent again
+  EXPECT_EQ(s.can.tx_count, 2 * per + 2);
+  EXPECT_EQ(s.can.tx[per + 2].can_id, 0x510U);
+}
+
 TEST(SocketCanSchemaSink, FramesWaitWhileTheInterfaceIsDown) {
   FakeCanScope s;
   SocketCanSchemaSink sink(FakeCan::ops);

@@ -259,6 +259,50 @@ why=""
 [[ -z "$why" ]] && ! grep -Eq ' 180##[1357]' fd_capture.log && why="no CAN FD frames with BRS captured"
 [[ -z "$why" ]] && pass can_fd_live || fail can_fd_live "$why"
 
+# ---------------------------------------------------------------------------------
+# H. Morphology events: a clustering that changes within 1000 steps (the paper's
+#    similarity with lambda = 0.05 and epsilon = 0.3 gives 16 splits and merges on
+#    ia_avoid) publishes BS_Event frames on vcan0; candump and python-can see them, equal
+#    to the direct run's, and they carry the events the estimator reported.
+ev_method=(--params ia_avoid --method paper --learning-rate 0.05 --epsilon 0.3)
+candump -L vcan0 > events_capture.log &
+dump=$!
+rm -f py_ev_ready
+timeout 60 "$PY" "$S/tests/can/py_schema_listener.py" vcan0 py_events.txt py_ev_ready 2> py_ev.err &
+py=$!
+for _ in $(seq 100); do [[ -f py_ev_ready ]] && break; sleep 0.05; done
+timeout 60 "$FW" --iface vcan0 "${ev_method[@]}" --idle-exit-ms 1000 --events-csv events_can.csv \
+  --summary events.sum 2> events.err &
+fw=$!
+sleep 0.4
+timeout 60 "$NODE" ia_avoid --steps $steps --iface vcan0 --speed 20 2> events_node.err
+wait $fw
+fw_rc=$?
+sleep 0.2
+kill $dump 2>/dev/null
+wait $dump 2>/dev/null
+wait $py
+py_rc=$?
+timeout 60 "$FW" --scenario ia_avoid --steps $steps "${ev_method[@]}" --schema-iface none \
+  --schema-log events_direct_schema.log --events-csv events_direct.csv 2> events_direct.err
+events_of() { awk '$3 ~ /^503#/ {print $3}' "$1"; }
+n_events=$(($(wc -l < events_direct.csv) - 1))
+why=""
+[[ $fw_rc -eq 0 ]] || why="firmware exit $fw_rc ($(tail -1 events.err))"
+[[ -z "$why" && "$(kv events.sum samples)" != "$steps" ]] && why="firmware got $(kv events.sum samples) samples, expected $steps"
+[[ -z "$why" && $n_events -lt 1 ]] && why="the direct run reported no morphology event"
+[[ -z "$why" ]] && ! cmp -s events_direct.csv events_can.csv && why="events over CAN differ from the direct run's (diff events_direct.csv events_can.csv)"
+[[ -z "$why" && "$(kv events.sum events_sent)" != "$n_events" ]] && why="events_sent $(kv events.sum events_sent), $n_events events"
+[[ -z "$why" && $(events_of events_capture.log | wc -l) -ne $((2 * n_events)) ]] &&
+  why="captured $(events_of events_capture.log | wc -l) BS_Event frames for $n_events events (2 pages each)"
+[[ -z "$why" ]] && ! diff -q <(events_of events_capture.log) <(events_of events_direct_schema.log) >/dev/null &&
+  why="BS_Event frames on vcan0 differ from the direct run's"
+[[ -z "$why" && $py_rc -ne 0 ]] && why="python-can listener exit $py_rc ($(tail -1 py_ev.err))"
+[[ -z "$why" ]] && ! diff -q <(grep -E '^503#' py_events.txt) <(events_of events_direct_schema.log) >/dev/null &&
+  why="python-can received different BS_Event frames ($(grep -c '^503#' py_events.txt))"
+[[ -n "$why" && -n "$(overloaded events_node.err)" ]] && why="$why; $(overloaded events_node.err)"
+[[ -z "$why" ]] && pass morphology_events_on_bus || fail morphology_events_on_bus "$why"
+
 # Completed: each check's verdict is in results.txt (the CTest cases can_vcan.* read it).
 echo "vcan suite: $(grep -c '^PASS' results.txt) passed, $(grep -c '^FAIL' results.txt) failed"
 exit 0

@@ -224,6 +224,20 @@ std::string dbc_text(std::span<const SampleFrameSpec> sample_frames, std::uint32
   sig("MdsUpdates", 32, 16, false, "1,0", "0|65535", "");
   sig("SamplesHeld", 48, 16, false, "1,0", "0|65535", "");
   o << "\n";
+  msg(kMorphologyEvent, "BS_Event");
+  const auto muxed = [&](const char* name, const char* mux, unsigned start, unsigned len, const char* range) {
+    o << " SG_ " << name << " " << mux << " : " << start << "|" << len << "@1+ (1,0) [" << range
+      << "] \"\" Vector__XXX\n";
+  };
+  muxed("Page", "M", 0, 8, "0|2");
+  sig("Sequence", 8, 8, false, "1,0", "0|255", "");
+  muxed("Parts", "m0", 16, 7, "0|64");
+  muxed("Kind", "m0", 23, 1, "0|1");
+  muxed("Label", "m0", 24, 8, "0|255");
+  muxed("Sample", "m0", 32, 32, "0|4294967295");
+  muxed("MembersLow", "m1", 16, 48, "0|281474976710655");
+  muxed("MembersHigh", "m2", 16, 16, "0|65535");
+  o << "\n";
   msg(kPosition, "BS_Position");
   sig("Publication", 0, 8, false, "1,0", "0|255", "");
   sig("Sensor", 8, 8, false, "1,0", "0|63", "");
@@ -250,6 +264,13 @@ std::string dbc_text(std::span<const SampleFrameSpec> sample_frames, std::uint32
     << " X \"Position in lag samples (MDS of the smoothed TDOA, eq. 7); -32768 raw: none.\";\n";
   o << "CM_ SG_ " << dbc_id(base + kLabels, schema_ext)
     << " Label0 \"Cluster label of sensor FirstSensor (eq. 10); 255: no such sensor.\";\n";
+  o << "CM_ BO_ " << dbc_id(base + kMorphologyEvent, schema_ext)
+    << " \"A cluster split or merge (eq. 10), sent with the next publication: page 0 then the member "
+       "pages; Sequence counts events, a gap is an event lost.\";\n";
+  o << "CM_ SG_ " << dbc_id(base + kMorphologyEvent, schema_ext)
+    << " MembersLow \"Bit k: sensor k in the cluster before a split or after a merge.\";\n";
+  o << "CM_ SG_ " << dbc_id(base + kMorphologyEvent, schema_ext)
+    << " Sample \"Samples pushed when the event was detected, mod 2^32.\";\n";
   if (any_fd) {
     o << "BA_DEF_ BO_ \"VFrameFormat\" ENUM \"StandardCAN\",\"ExtendedCAN\",\"reserved\",\"reserved\","
          "\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\","
@@ -266,6 +287,9 @@ std::string dbc_text(std::span<const SampleFrameSpec> sample_frames, std::uint32
       o << "BA_ \"CANFD_BRS\" BO_ " << dbc_id(s.id, ext) << " " << ((s.flags & kBrs) != 0 ? 1 : 0) << ";\n";
     }
   }
+  o << "VAL_ " << dbc_id(base + kMorphologyEvent, schema_ext) << " Kind 1 \"merge\" 0 \"split\" ;\n";
+  o << "VAL_ " << dbc_id(base + kMorphologyEvent, schema_ext)
+    << " Page 2 \"members 48-63\" 1 \"members 0-47\" 0 \"header\" ;\n";
   o << "VAL_ " << dbc_id(base + kPosition, schema_ext) << " X -32768 \"none\" ;\n";
   o << "VAL_ " << dbc_id(base + kPosition, schema_ext) << " Y -32768 \"none\" ;\n";
   o << "VAL_ " << dbc_id(base + kPosition, schema_ext) << " Z -32768 \"none\" ;\n";

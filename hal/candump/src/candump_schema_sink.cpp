@@ -4,8 +4,8 @@ namespace bodyschema::hal::candump {
 
 PublishStatus CandumpSchemaSink::publish(const SchemaSnapshot& snapshot) {
   const can::LinkStatus link = link_ != nullptr ? link_->link_status() : can::LinkStatus{};
-  const std::size_t n = can::encode_schema(snapshot, link, static_cast<std::uint8_t>(publication_ & 0xFFU),
-                                           base_id_, extended_, frames_);
+  const std::size_t n = can::encode_publication(snapshot, link, static_cast<std::uint8_t>(publication_ & 0xFFU),
+                                                base_id_, extended_, events_sent_, frames_);
   if (n == 0) return PublishStatus::error;
   ++publication_;
   for (std::size_t k = 0; k < n; ++k) {

@@ -42,7 +42,7 @@ std::size_t SocketCanSchemaSink::flush() {
 
 PublishStatus SocketCanSchemaSink::publish(const SchemaSnapshot& snapshot) {
   flush();
-  const std::size_t need = can::schema_frame_count(snapshot.sensor_count);
+  const std::size_t need = can::publication_frame_capacity(snapshot.sensor_count);
   if (snapshot.sensor_count > can::kMaxMapSensors) return PublishStatus::error;
   // Another publication only once the previous one is out: a publication is sent whole.
   if (count_ > 0 || kQueueFrames - count_ < need) {
@@ -51,8 +51,12 @@ PublishStatus SocketCanSchemaSink::publish(const SchemaSnapshot& snapshot) {
     return PublishStatus::busy;
   }
   const can::LinkStatus link = link_now();
-  const std::size_t n = can::encode_schema(snapshot, link, publication_, base_id_, extended_, scratch_);
+  std::uint64_t events_sent = events_sent_;
+  const std::size_t n =
+      can::encode_publication(snapshot, link, publication_, base_id_, extended_, events_sent, scratch_);
   if (n == 0 || !enqueue(scratch_.data(), n)) return PublishStatus::error;
+  stats_.events += events_sent - events_sent_;
+  events_sent_ = events_sent;
   ++publication_;
   published_ = true;
   last_ = snapshot;
@@ -60,6 +64,7 @@ PublishStatus SocketCanSchemaSink::publish(const SchemaSnapshot& snapshot) {
   last_.labels = {};
   last_.distance = {};
   last_.similarity = {};
+  last_.morphology_events = {};
   ++stats_.publications;
   flush();
   return PublishStatus::ok;

@@ -3,8 +3,10 @@
 // direct host run writes one; the run over CAN captures the bus with candump; the two
 // are compared frame for frame (tests/can/vcan_suite.sh).
 //
-// Timestamps are the snapshot's t_us + epoch_us. Memory: one publication of frames
-// (schema_frame_count(64) x 72 bytes). No allocation per publish.
+// Morphology events new since the previous publication are written with it, as on the
+// bus (can::encode_publication). Timestamps are the snapshot's t_us + epoch_us.
+// Memory: one publication of frames (publication_frame_capacity(64) x 72 bytes). No
+// allocation per publish.
 #pragma once
 
 #include <array>
@@ -37,7 +39,8 @@ class CandumpSchemaSink final : public SchemaSink {
   std::uint64_t epoch_us_;
   const can::LinkMonitor* link_ = nullptr;
   std::uint64_t publication_ = 0;
-  std::array<can::CanFrame, can::schema_frame_count(can::kMaxMapSensors)> frames_{};
+  std::uint64_t events_sent_ = 0;
+  std::array<can::CanFrame, can::publication_frame_capacity(can::kMaxMapSensors)> frames_{};
 };
 
 }  // namespace bodyschema::hal::candump

@@ -9,8 +9,11 @@
 // a publication is sent whole or not started, never cut. Interface down: frames wait in
 // the ring the same way, and the socket comes back with the interface.
 //
-// Memory: 18 KiB: the ring (kQueueFrames x 72 bytes = 11 KiB), one publication of scratch
-// frames (5.5 KiB) and the bus. No allocation after open().
+// Morphology events new since the previous publication go out with it, before its
+// positions (can::encode_publication); events_sent() is the last sequence number queued.
+//
+// Memory: 22 KiB: the ring (kQueueFrames x 72 bytes = 14.3 KiB), one publication of
+// scratch frames (7.2 KiB) and the bus. No allocation after open().
 #pragma once
 
 #include <array>
@@ -28,12 +31,13 @@ struct SinkStats {
   std::uint64_t deferred = 0;        ///< publish() calls answered busy (queue not drained)
   std::uint64_t heartbeats = 0;      ///< status-only publications
   std::uint64_t frames_sent = 0;
+  std::uint64_t events = 0;          ///< morphology event sequence numbers covered (sent or skipped)
 };
 
 class SocketCanSchemaSink final : public SchemaSink {
  public:
   /// Holds two publications of the largest body.
-  static constexpr std::size_t kQueueFrames = 2 * can::schema_frame_count(can::kMaxMapSensors);
+  static constexpr std::size_t kQueueFrames = 2 * can::publication_frame_capacity(can::kMaxMapSensors);
 
   explicit SocketCanSchemaSink(const SocketOps& ops = SocketOps::system()) : bus_(ops) {}
 
@@ -59,6 +63,7 @@ class SocketCanSchemaSink final : public SchemaSink {
   bool heartbeat();
 
   [[nodiscard]] std::size_t queued() const { return count_; }
+  [[nodiscard]] std::uint64_t events_sent() const { return events_sent_; }
   [[nodiscard]] const SinkStats& stats() const { return stats_; }
   [[nodiscard]] const BusStats& bus_stats() const { return bus_.stats(); }
 
@@ -75,8 +80,9 @@ class SocketCanSchemaSink final : public SchemaSink {
   std::array<can::CanFrame, kQueueFrames> ring_{};
   std::size_t head_ = 0;
   std::size_t count_ = 0;
-  std::array<can::CanFrame, can::schema_frame_count(can::kMaxMapSensors)> scratch_{};
+  std::array<can::CanFrame, can::publication_frame_capacity(can::kMaxMapSensors)> scratch_{};
   std::uint8_t publication_ = 0;
+  std::uint64_t events_sent_ = 0;
   bool published_ = false;
   bool delayed_ = false;
   // The last publication's header, for heartbeats.
