@@ -14,6 +14,7 @@ if(CMAKE_CROSSCOMPILING)
   add_subdirectory(mps2_an386)
   add_subdirectory(stm32f4)
 else()
+  add_subdirectory(semihost)  # its recorded-stream parser is hal/replay's too
   add_subdirectory(replay)
   add_subdirectory(candump)
   add_subdirectory(socketcan)

@@ -6,10 +6,9 @@
 #                             semihosting (console, host files, command line, exit status)
 #                             and HostFileReader.
 #
-# The parser and the text formatting are portable so the host tests (tests/target/) can
-# check them against hal/replay's CsvReplaySource; only semihosting.cpp is Arm code.
-# Added by hal/CMakeLists.txt, or by whichever target needs it first (firmware/mps2_an386,
-# tests/target).
+# The parser and the text formatting are portable: hal/replay's CsvReplaySource is this
+# parser over a stdio FILE, and the host tests (tests/target/) run it; only
+# semihosting.cpp is Arm code. Added by hal/CMakeLists.txt (host and cross builds).
 add_library(bodyschema_hal_semihost STATIC
   src/text_line.cpp
   src/csv_stream_source.cpp

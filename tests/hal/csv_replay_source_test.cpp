@@ -1,4 +1,5 @@
-// CsvReplaySource: recorded streams, their errors, and their gaps.
+// CsvReplaySource: recorded streams read from files, their errors, and their gaps (the
+// parser itself, with its jitter rules, is tested in tests/target/csv_stream_source_test).
 #include "hal/replay/csv_replay_source.hpp"
 
 #include <gtest/gtest.h>
@@ -53,7 +54,7 @@ TEST(CsvReplaySource, MalformedRowsAreSkippedWithTheirLineNumber) {
       "1000,11\n"            // line 3: too few fields
       "2000,12,x\n"          // line 4: not an integer
       "3000,13,5000\n"       // line 5: above 12-bit full scale
-      "1000,14,24\n"         // line 6: time goes backwards (after line 2's 0 comes 1000 next)
+      "1000,14,24\n"         // line 6: the next slot after line 2's (lines 3-5 were skipped)
       "\n"                   // blank: ignored, not counted
       "1000,15,25\n");       // line 8: fine
   CsvReplaySource src;
@@ -70,7 +71,8 @@ TEST(CsvReplaySource, MalformedRowsAreSkippedWithTheirLineNumber) {
   EXPECT_NE(w.find(":5: s1 '5000'"), std::string::npos) << w;
   EXPECT_EQ(src.read(fr), ReadStatus::end_of_stream);  // line 8 repeats t = 1000: skipped
   EXPECT_EQ(src.stats().malformed, 4U);
-  EXPECT_NE(std::string(src.last_error()).find(":8: t_us 1000 is not after"), std::string::npos)
+  EXPECT_NE(std::string(src.last_error()).find(":8: t_us 1000 falls in the slot of line 6 (t_us 1000): a duplicate"),
+            std::string::npos)
       << src.last_error();
 }
 

@@ -1,7 +1,10 @@
-// CsvStreamSource (the MCU's fixed-buffer parser of recorded streams) against
-// CsvReplaySource (the host's reader of the same files): frame for frame and counter for
-// counter they must agree, or the host and the target would feed their estimators
-// differently. Plus the parser's own behaviour: messages, buffer limits, no heap.
+// CsvStreamSource, the one parser of recorded streams (the MCU's, with fixed buffers),
+// read two ways: from a file through CsvReplaySource (the host's stdio reader, 4 KiB
+// reads) and from memory in reads of 1, 3, 7, 64 bytes and whole (the MCU's seam). Frame
+// for frame and counter for counter they must agree: where a line falls across reads
+// must not change anything, or the host and the target would feed their estimators
+// differently. Plus the parser's own behaviour: the sample grid and timestamp jitter,
+// duplicates and out-of-order rows, messages, buffer limits, no heap.
 #include "hal/semihost/csv_stream_source.hpp"
 
 #include <gtest/gtest.h>
@@ -103,6 +106,8 @@ void expect_same(const Replay& host, const Replay& target, const std::string& wh
   EXPECT_EQ(host.stats.gaps, target.stats.gaps) << what;
   EXPECT_EQ(host.stats.malformed, target.stats.malformed) << what;
   EXPECT_EQ(host.stats.overruns, target.stats.overruns) << what;
+  EXPECT_EQ(host.stats.off_grid, target.stats.off_grid) << what;
+  EXPECT_EQ(host.stats.max_jitter_us, target.stats.max_jitter_us) << what;
 }
 
 void expect_same_for_all_chunks(const std::string& text, std::uint32_t period_us,
@@ -210,13 +215,155 @@ TEST(CsvStreamSource, MessagesNameTheLineAndTheProblem) {
   EXPECT_EQ(src.message_count(), 3U);
   EXPECT_STREQ(src.last_error(), "rec.csv:5: s1 '5000' is not an ADC code in [0, 4095]; skipped");
   EXPECT_EQ(src.read(f), ReadStatus::end_of_stream);
-  EXPECT_STREQ(src.last_error(), "rec.csv:8: t_us 1000 is not after the previous row; skipped");
+  EXPECT_STREQ(src.last_error(), "rec.csv:8: t_us 1000 falls in the slot of line 6 (t_us 1000): a duplicate; skipped");
   EXPECT_EQ(src.stats().malformed, 4U);
 
   const std::string bad_header = "t_us,s0,s2\n0,1,2\n";
   MemoryReader header(std::as_bytes(std::span(bad_header.data(), bad_header.size())));
   EXPECT_FALSE(src.open(header, "rec.csv"));
   EXPECT_STREQ(src.last_error(), "rec.csv:1: column 3 is 's2', expected 's1'");
+}
+
+struct Parsed {
+  std::vector<std::uint64_t> t_us;
+  std::vector<bool> missing;
+  std::vector<std::uint16_t> code;
+  SourceStats stats{};
+  std::vector<std::string> messages;
+  std::uint32_t period_us = 0;
+};
+
+void keep_message(const char* message, void* messages) {
+  static_cast<std::vector<std::string>*>(messages)->emplace_back(message);
+}
+
+// Two sensors; the first code says which row a frame came from.
+Parsed parse_rows(const std::string& rows, std::uint32_t period_us) {
+  const std::string text = "t_us,s0,s1\n" + rows;
+  MemoryReader reader(std::as_bytes(std::span(text.data(), text.size())));
+  StaticCsvStreamSource<64, 16> src;
+  Parsed p;
+  if (!src.open(reader, "rec.csv", period_us)) {
+    p.messages.emplace_back(src.last_error());
+    return p;
+  }
+  src.set_message_hook(&keep_message, &p.messages);
+  p.period_us = src.sample_period_us();
+  SampleFrame f;
+  while (src.read(f) == ReadStatus::ok) {
+    p.t_us.push_back(f.t_us);
+    p.missing.push_back(f.missing != 0);
+    p.code.push_back(f.codes[0]);
+  }
+  p.stats = src.stats();
+  return p;
+}
+
+using Times = std::vector<std::uint64_t>;
+using Codes = std::vector<std::uint16_t>;
+
+TEST(CsvStreamSourceJitter, InsideHalfAPeriodEachRowTakesItsSlot) {
+  // Period 100: deviations of +49, -49, +10, 0 and -1 from the grid 0, 100, ...
+  const Parsed p = parse_rows("0,1,0\n149,2,0\n151,3,0\n310,4,0\n400,5,0\n499,6,0\n", 100);
+  EXPECT_EQ(p.t_us, (Times{0, 100, 200, 300, 400, 500}));  // the slots' times
+  EXPECT_EQ(p.code, (Codes{1, 2, 3, 4, 5, 6}));             // every row, none missing
+  EXPECT_EQ(p.stats.off_grid, 4U);
+  EXPECT_EQ(p.stats.max_jitter_us, 49U);
+  EXPECT_EQ(p.stats.gaps, 0U);
+  EXPECT_EQ(p.stats.malformed, 0U);
+  EXPECT_TRUE(p.messages.empty()) << p.messages.front();
+}
+
+TEST(CsvStreamSourceJitter, TheGridIsNominalSoJitterDoesNotAccumulate) {
+  // Every row 40 late after the first: relative to the previous row that is 0, but the
+  // nominal grid sees each 40 off; and rows alternating +40 / -40 stay in their slots
+  // although consecutive rows are 180 and 20 apart.
+  std::string rows = "0,0,0\n";
+  for (int k = 1; k <= 50; ++k) rows += std::to_string(k * 100 + (k % 2 == 0 ? 40 : -40)) + "," + std::to_string(k) + ",0\n";
+  const Parsed p = parse_rows(rows, 100);
+  ASSERT_EQ(p.t_us.size(), 51U);
+  for (std::uint16_t k = 0; k <= 50; ++k) {
+    EXPECT_EQ(p.t_us[k], k * 100U);
+    EXPECT_EQ(p.code[k], k);
+  }
+  EXPECT_EQ(p.stats.off_grid, 50U);
+  EXPECT_EQ(p.stats.max_jitter_us, 40U);
+  EXPECT_EQ(p.stats.malformed + p.stats.gaps, 0U);
+}
+
+TEST(CsvStreamSourceJitter, HalfAPeriodLateIsAGapBeforeTheNextSlot) {
+  // 150 is exactly between slots 100 and 200: not jitter (less than half a period) but
+  // the row of slot 200, with slot 100 missing.
+  const Parsed p = parse_rows("0,1,0\n150,2,0\n300,3,0\n", 100);
+  EXPECT_EQ(p.t_us, (Times{0, 100, 200, 300}));
+  EXPECT_EQ(p.missing, (std::vector<bool>{false, true, false, false}));
+  EXPECT_EQ(p.code, (Codes{1, 0, 2, 3}));
+  EXPECT_EQ(p.stats.gaps, 1U);
+  EXPECT_EQ(p.stats.max_jitter_us, 50U);
+  ASSERT_EQ(p.messages.size(), 1U);
+  EXPECT_EQ(p.messages[0], "rec.csv:3: gap of 1 sample(s) before t_us 150; delivered as missing samples");
+}
+
+TEST(CsvStreamSourceJitter, HalfAPeriodEarlyIsADuplicateOfThePreviousSlot) {
+  // 150 is half a period before slot 200 (the next): the previous row's slot again.
+  const Parsed p = parse_rows("0,1,0\n100,2,0\n150,3,0\n200,4,0\n", 100);
+  EXPECT_EQ(p.t_us, (Times{0, 100, 200}));
+  EXPECT_EQ(p.code, (Codes{1, 2, 4}));  // row 3 skipped; nothing delivered is lost
+  EXPECT_EQ(p.stats.malformed, 1U);
+  ASSERT_EQ(p.messages.size(), 1U);
+  EXPECT_EQ(p.messages[0], "rec.csv:4: t_us 150 falls in the slot of line 3 (t_us 100): a duplicate; skipped");
+}
+
+TEST(CsvStreamSourceJitter, BeyondHalfAPeriodLateIsAGap) {
+  const Parsed p = parse_rows("0,1,0\n100,2,0\n460,3,0\n500,4,0\n", 100);
+  // 460 is 260 after the next slot (200): its nearest slot is 500 (40 early), so 200, 300
+  // and 400 are missing; then 500 is a duplicate of that slot.
+  EXPECT_EQ(p.t_us, (Times{0, 100, 200, 300, 400, 500}));
+  EXPECT_EQ(p.missing, (std::vector<bool>{false, false, true, true, true, false}));
+  EXPECT_EQ(p.code, (Codes{1, 2, 0, 0, 0, 3}));
+  EXPECT_EQ(p.stats.gaps, 1U);
+  EXPECT_EQ(p.stats.malformed, 1U);
+  ASSERT_EQ(p.messages.size(), 2U);
+  EXPECT_EQ(p.messages[0], "rec.csv:4: gap of 3 sample(s) before t_us 460; delivered as missing samples");
+  EXPECT_EQ(p.messages[1], "rec.csv:5: t_us 500 falls in the slot of line 4 (t_us 460): a duplicate; skipped");
+}
+
+TEST(CsvStreamSourceJitter, OutOfOrderAndDuplicateRowsAreSkippedWithTheirLine) {
+  const Parsed p = parse_rows(
+      "0,1,0\n100,2,0\n200,3,0\n"
+      "200,9,9\n"     // line 5: the same time again: a duplicate
+      "210,9,9\n"     // line 6: within the slot of line 4: a duplicate
+      "90,9,9\n"      // line 7: two slots back: out of order
+      "300,4,0\n",
+      100);
+  EXPECT_EQ(p.code, (Codes{1, 2, 3, 4}));
+  EXPECT_EQ(p.t_us, (Times{0, 100, 200, 300}));
+  EXPECT_EQ(p.stats.malformed, 3U);
+  EXPECT_EQ(p.stats.gaps, 0U);
+  ASSERT_EQ(p.messages.size(), 3U);
+  EXPECT_EQ(p.messages[0], "rec.csv:5: t_us 200 falls in the slot of line 4 (t_us 200): a duplicate; skipped");
+  EXPECT_EQ(p.messages[1], "rec.csv:6: t_us 210 falls in the slot of line 4 (t_us 200): a duplicate; skipped");
+  EXPECT_EQ(p.messages[2], "rec.csv:7: t_us 90 is out of order: before the slot of line 4 (t_us 200); skipped");
+}
+
+TEST(CsvStreamSourceJitter, ThePeriodOfAJitteredRecordingIsInferred) {
+  // 64 ms with +-12 ms of jitter over 3000 rows, and an exactly periodic stream: the
+  // first two rows alone would say 64,000 +- 24,000.
+  std::mt19937 rng(3);
+  std::string jittered;
+  std::string exact;
+  for (int k = 0; k < 3000; ++k) {
+    const long j = k == 0 ? 0 : static_cast<long>(rng() % 24001) - 12000;
+    jittered += std::to_string(64000L * k + j) + "," + std::to_string(k % 4096) + ",0\n";
+    exact += std::to_string(64000L * k) + ",1,0\n";
+  }
+  const Parsed p = parse_rows(jittered, 0);
+  EXPECT_NEAR(static_cast<double>(p.period_us), 64000.0, 5.0);  // (j_last - j_0) / 3000
+  ASSERT_EQ(p.code.size(), 3000U);
+  for (std::size_t k = 0; k < p.code.size(); ++k) ASSERT_EQ(p.code[k], k % 4096) << "row " << k;
+  EXPECT_EQ(p.stats.gaps + p.stats.malformed, 0U);
+  EXPECT_LE(p.stats.max_jitter_us, 12000U + 5U * 3000U);
+  EXPECT_EQ(parse_rows(exact, 0).period_us, 64000U);
 }
 
 TEST(CsvStreamSource, LinesLongerThanTheBufferAreSkippedAndCounted) {

@@ -50,6 +50,11 @@ struct SourceStats {
   std::uint64_t gaps = 0;              ///< discontinuities (lost frames, time jumps)
   std::uint64_t malformed = 0;         ///< inputs rejected as malformed
   std::uint64_t overruns = 0;          ///< inputs dropped because a queue was full
+  /// Timestamp jitter (recorded streams): samples taken into their slot of the sample
+  /// grid although their time was off it by less than half a period, and the largest
+  /// such deviation.
+  std::uint64_t off_grid = 0;
+  std::uint64_t max_jitter_us = 0;
 };
 
 class SampleSource {

@@ -58,6 +58,7 @@ void CsvStreamSource::message(const Parts&... parts) {
   text << line_ << ": ";
   (text << ... << parts);
   ++messages_;
+  if (hook_ != nullptr) hook_(error_.data(), hook_context_);
 }
 
 CsvStreamSource::Line CsvStreamSource::next_line() {
@@ -107,7 +108,7 @@ bool CsvStreamSource::open(ByteReader& reader, const char* name, std::uint32_t p
   sensors_ = 0;
   stats_ = SourceStats{};
   have_pending_ = started_ = false;
-  next_t_us_ = gap_left_ = 0;
+  grid_t_us_ = gap_left_ = last_t_us_ = last_line_ = 0;
   error_[0] = '\0';
 
   const Line header = next_line();
@@ -146,37 +147,84 @@ bool CsvStreamSource::open(ByteReader& reader, const char* name, std::uint32_t p
   }
   sensors_ = static_cast<std::uint16_t>(fields - 1);
 
-  if (period_us == 0) {
-    // Infer from the first two good rows, then start over after the header.
-    const std::uint32_t data_start = offset_;
-    std::uint64_t t0 = 0;
-    std::uint64_t t1 = 0;
-    int found = 0;
-    while (found < 2) {
-      std::uint64_t t = 0;
-      const Row r = next_row(t, pending_);
-      if (r == Row::end || r == Row::fatal) break;
-      if (r == Row::ok) {
-        (found == 0 ? t0 : t1) = t;
-        ++found;
-      }
-    }
-    if (found < 2 || t1 <= t0 || t1 - t0 > 0xFFFF'FFFFULL) {
-      message("cannot infer the sample period from the first two rows; give it explicitly");
-      return false;
-    }
-    period_us = static_cast<std::uint32_t>(t1 - t0);
-    if (!rewind_to(data_start)) {
-      message("cannot seek back to the first row");
-      return false;
-    }
-    line_ = 1;
-    stats_ = SourceStats{};
-    messages_ = 0;
-    pending_ = SampleFrame{};
-  }
+  if (period_us == 0 && !infer_period(period_us)) return false;
   period_us_ = period_us;
   error_[0] = '\0';
+  return true;
+}
+
+bool CsvStreamSource::infer_period(std::uint32_t& period_us) {
+  // Reads every row's time, then goes back to the first row. Their messages are not
+  // kept: the rows are read again, and reported then.
+  const std::uint32_t data_start = offset_;
+  const MessageHook hook = hook_;
+  hook_ = nullptr;
+  // First the median of the positive spacings of the first rows (robust to a gap or a
+  // repeated row among them)...
+  std::array<std::uint64_t, kPeriodRows> t{};
+  std::size_t found = 0;
+  Row r = Row::ok;
+  while (found < kPeriodRows) {
+    r = next_row(t[found], pending_);
+    if (r == Row::end || r == Row::fatal) break;
+    if (r == Row::ok) ++found;
+  }
+  std::array<std::uint64_t, kPeriodRows> spacing{};
+  std::size_t n = 0;
+  for (std::size_t k = 1; k < found; ++k) {
+    if (t[k] <= t[k - 1]) continue;
+    const std::uint64_t d = t[k] - t[k - 1];
+    std::size_t at = n++;
+    for (; at > 0 && spacing[at - 1] > d; --at) spacing[at] = spacing[at - 1];
+    spacing[at] = d;
+  }
+  const std::uint64_t median = n > 0 ? spacing[(n - 1) / 2] : 0;
+  // ...then the first rows' slots, counted row to row in medians (a jump of several is
+  // a gap; a repeated or earlier time is skipped), give span / slots...
+  std::uint64_t slots = 0;
+  std::size_t prev = 0;
+  for (std::size_t k = 1; k < found && median > 0; ++k) {
+    if (t[k] <= t[prev]) continue;
+    const std::uint64_t step = (t[k] - t[prev] + median / 2) / median;
+    if (step == 0) continue;
+    slots += step;
+    prev = k;
+  }
+  std::uint64_t period = slots > 0 ? (t[prev] - t[0] + slots / 2) / slots : median;
+  // ...and every later row refines it: its slot is its time from the first row in
+  // periods, and span / slot the period. Each row's estimate depends on that row alone
+  // (a misplaced row misleads only itself), the span's jitter is divided by the slots,
+  // and the period kept is that of the last row that fell within an eighth of a period
+  // of its predicted slot. So the nominal grid of a jittered recording follows the rows
+  // to the end (jitter up to about a quarter period), and an exactly periodic recording
+  // keeps its period exactly.
+  std::uint64_t tracked = period;
+  while (found == kPeriodRows && r != Row::end && r != Row::fatal && tracked > 0) {
+    std::uint64_t time = 0;
+    r = next_row(time, pending_);
+    if (r != Row::ok || time <= t[0]) continue;
+    const std::uint64_t span = time - t[0];
+    const std::uint64_t slot = (span + tracked / 2) / tracked;
+    if (slot == 0) continue;
+    const std::uint64_t nominal = slot * tracked;
+    const std::uint64_t off = span > nominal ? span - nominal : nominal - span;
+    tracked = (span + slot / 2) / slot;
+    if (off < tracked / 8) period = tracked;
+  }
+  hook_ = hook;
+  if (found < 2 || period == 0 || period > 0xFFFF'FFFFULL) {
+    message("cannot infer the sample period from the first rows; give it explicitly");
+    return false;
+  }
+  period_us = static_cast<std::uint32_t>(period);
+  if (!rewind_to(data_start)) {
+    message("cannot seek back to the first row");
+    return false;
+  }
+  line_ = 1;
+  stats_ = SourceStats{};
+  messages_ = 0;
+  pending_ = SampleFrame{};
   return true;
 }
 
@@ -237,26 +285,40 @@ CsvStreamSource::Row CsvStreamSource::next_row(std::uint64_t& t_us, SampleFrame&
   return Row::ok;
 }
 
+ReadStatus CsvStreamSource::deliver_pending(SampleFrame& out) {
+  have_pending_ = false;
+  out = pending_;
+  // The row is this slot's sample whatever its jitter (less than half a period); the
+  // frame carries the slot's time on the nominal grid.
+  const std::uint64_t row_t = pending_.t_us;
+  const bool late = row_t >= grid_t_us_;
+  const std::uint64_t deviation = late ? row_t - grid_t_us_ : grid_t_us_ - row_t;
+  if (deviation != 0) {
+    ++stats_.off_grid;
+    if (deviation > stats_.max_jitter_us) stats_.max_jitter_us = deviation;
+  }
+  out.t_us = grid_t_us_;
+  grid_t_us_ += period_us_;
+  last_t_us_ = row_t;
+  last_line_ = line_;
+  ++stats_.frames;
+  return ReadStatus::ok;
+}
+
 ReadStatus CsvStreamSource::read(SampleFrame& out) {
   if (reader_ == nullptr || sensors_ == 0) return ReadStatus::error;
   if (gap_left_ > 0) {
     out = SampleFrame{};
     out.sensor_count = sensors_;
-    out.t_us = next_t_us_;
+    out.t_us = grid_t_us_;
     out.missing = sensors_ >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << sensors_) - 1U);
-    next_t_us_ += period_us_;
+    grid_t_us_ += period_us_;
     --gap_left_;
     ++stats_.frames;
     stats_.samples_missing += sensors_;
     return ReadStatus::ok;
   }
-  if (have_pending_) {
-    have_pending_ = false;
-    out = pending_;
-    next_t_us_ = out.t_us + period_us_;
-    ++stats_.frames;
-    return ReadStatus::ok;
-  }
+  if (have_pending_) return deliver_pending(out);
   for (;;) {
     std::uint64_t t = 0;
     const Row r = next_row(t, pending_);
@@ -265,28 +327,39 @@ ReadStatus CsvStreamSource::read(SampleFrame& out) {
     if (r == Row::skip) continue;
     if (!started_) {
       started_ = true;
-      have_pending_ = true;
-      return read(out);
+      grid_t_us_ = t;  // slot 0
+      return deliver_pending(out);
     }
     const std::uint64_t half = period_us_ / 2;
-    if (t + half < next_t_us_) {
+    if (t + half <= grid_t_us_) {
+      // Half a period or more before the next slot: a slot already delivered. Skipped;
+      // nothing delivered is taken back.
       ++stats_.malformed;
-      message("t_us ", t, " is not after the previous row; skipped");
+      if (t + half + period_us_ > grid_t_us_) {
+        message("t_us ", t, " falls in the slot of line ", last_line_, " (t_us ", last_t_us_,
+                "): a duplicate; skipped");
+      } else {
+        message("t_us ", t, " is out of order: before the slot of line ", last_line_, " (t_us ",
+                last_t_us_, "); skipped");
+      }
       continue;
     }
-    if (t > next_t_us_ + half) {
-      const std::uint64_t missing = (t - next_t_us_ + half) / period_us_;
+    if (t >= grid_t_us_ + half) {
+      // Half a period or more after the next slot: the slots before the row's own (the
+      // nearest one) are missing.
+      const std::uint64_t missing = (t - grid_t_us_ + period_us_ - half) / period_us_;
       if (missing > kMaxGapFrames) {
-        message("t_us jumps by ", t - next_t_us_, " us, more than ", kMaxGapFrames,
+        message("t_us jumps by ", t - grid_t_us_, " us, more than ", kMaxGapFrames,
                 " sample periods; stopping");
         return ReadStatus::error;
       }
       ++stats_.gaps;
       message("gap of ", missing, " sample(s) before t_us ", t, "; delivered as missing samples");
       gap_left_ = missing;
+      have_pending_ = true;
+      return read(out);
     }
-    have_pending_ = true;
-    return read(out);
+    return deliver_pending(out);
   }
 }
 

@@ -1,24 +1,31 @@
 // CsvStreamSource: a recorded stream of ADC codes as a SampleSource, parsed with fixed
 // buffers (no heap, no stdio) from a ByteReader: a host file read through semihosting on
-// the MCU, a memory buffer on the host tests.
-//
-// The format is the one `bodyschema run --record FILE` writes and `bodyschema replay`
-// reads (hal/replay/csv_replay_source.hpp):
+// the MCU, a memory buffer in tests, a stdio FILE on the host (hal/replay's
+// CsvReplaySource is this parser over a FILE). The one parser of the format that
+// `bodyschema run --record FILE` writes and `bodyschema replay` reads:
 //
 //   t_us,s0,s1,...,s{n-1}
 //   0,2048,1999,...
 //   64000,2051,,...          <- an empty field is a missing sample
 //
-// and every rule is that reader's, so the host and the target hand the estimator the
-// same frames and the same counters (tests/target/csv_stream_source_test.cpp replays
-// files through both and compares them frame by frame):
-//   - the sample period is given, or taken from the first two well-formed rows;
-//   - a row whose t_us jumps by more than 1.5 periods is a gap: the missing instants
-//     are delivered as frames with every sensor missing and counted in stats().gaps;
-//   - a malformed row (wrong field count, not an integer, code above full scale, time
-//     not after the previous row, line longer than the line buffer) is skipped and
-//     counted in stats().malformed; last_error() names the line and the problem.
-// Missing samples are counted when their row is parsed (as the host reader does).
+//   - The sample period is given, or inferred when the stream is opened: the median
+//     spacing of the first 16 rows, refined over the whole stream (span / slots from
+//     every row within a quarter period of its slot), so a jittered recording gives its
+//     period and an exactly periodic one keeps it. (Inference reads the stream twice.)
+//   - Rows are placed on the nominal sample grid: slot k at t0 + k * period, t0 the
+//     first row's time. A row less than half a period from the next slot is that
+//     slot's sample (timestamp jitter): it is delivered with the slot's time, counted in
+//     stats().off_grid when off the grid at all, and the largest deviation is
+//     stats().max_jitter_us.
+//   - A row half a period or more after the next slot is a gap: the slots before its own
+//     are delivered as frames with every sensor missing and counted in stats().gaps.
+//   - A row half a period or more before the next slot belongs to a slot already
+//     delivered: a duplicate (the previous row's slot) or out of order (an earlier one);
+//     it is skipped and counted in stats().malformed, and what was delivered stays.
+//   - A malformed row (wrong field count, not an integer, code above full scale, line
+//     longer than the line buffer) is skipped and counted in stats().malformed.
+// Every message names the line and the problem (last_error(), and the message hook).
+// Missing samples are counted when their row is parsed.
 //
 // Why CSV on the MCU and not a binary converted on the host: one recording serves both
 // builds, nothing has to be regenerated when the simulator changes, and parsing a
@@ -26,10 +33,11 @@
 // against ~197,000 for the estimator's push at I-a.
 //
 // Memory: the caller's line buffer (longest accepted line, in characters) and read
-// buffer, plus ~450 bytes of state (a frame of lookahead, the last message).
-// StaticCsvStreamSource<L, R> owns both: L = 512 holds t_us and 64 codes of up to 5
-// characters each with room to spare. Cost per frame: O(line length) plus one read()
-// per R bytes. Not interrupt-safe.
+// buffer, plus ~560 bytes of state (a frame of lookahead, the last message, the first
+// rows' times while the period is inferred). StaticCsvStreamSource<L, R> owns both:
+// L = 512 holds t_us and 64 codes of up to 5 characters each with room to spare. Cost per
+// frame: O(line length) plus one read() per R bytes. Not interrupt-safe. Streams up to
+// 4 GiB (ByteReader offsets are 32-bit).
 #pragma once
 
 #include <array>
@@ -46,8 +54,13 @@ class CsvStreamSource : public SampleSource {
  public:
   /// Longest gap filled with missing frames; a longer one ends the stream with an error.
   static constexpr std::uint64_t kMaxGapFrames = 1'000'000;
-  /// last_error() holds at most this many characters.
-  static constexpr std::size_t kErrorChars = 159;
+  /// last_error() holds at most this many characters (a message with a long file name
+  /// is cut there).
+  static constexpr std::size_t kErrorChars = 255;
+  /// Rows the period is inferred from, at most.
+  static constexpr std::size_t kPeriodRows = 16;
+  /// Called with every message as it is written (the host collects them all).
+  using MessageHook = void (*)(const char* message, void* context);
 
   /// `line_buffer` bounds the accepted line length (line_buffer.size() characters, no
   /// terminator needed); `read_buffer` is the unit of reader reads. Neither may be empty.
@@ -72,6 +85,11 @@ class CsvStreamSource : public SampleSource {
   [[nodiscard]] std::uint64_t message_count() const { return messages_; }
   /// Line number of the last line read (the header is line 1).
   [[nodiscard]] std::uint64_t line_number() const { return line_; }
+  /// Every later message also goes to `hook` (null: none).
+  void set_message_hook(MessageHook hook, void* context) {
+    hook_ = hook;
+    hook_context_ = context;
+  }
 
  private:
   enum class Line : std::uint8_t { ok, too_long, end, error };
@@ -80,6 +98,8 @@ class CsvStreamSource : public SampleSource {
   Line next_line();
   Row next_row(std::uint64_t& t_us, SampleFrame& frame);
   bool rewind_to(std::uint32_t offset);
+  bool infer_period(std::uint32_t& period_us);
+  ReadStatus deliver_pending(SampleFrame& out);
   template <typename... Parts>
   void message(const Parts&... parts);
 
@@ -91,6 +111,8 @@ class CsvStreamSource : public SampleSource {
   std::uint32_t offset_ = 0;     // stream offset of read_buf_[read_pos_]
   ByteReader* reader_ = nullptr;
   const char* name_ = nullptr;
+  MessageHook hook_ = nullptr;
+  void* hook_context_ = nullptr;
   std::array<char, kErrorChars + 1> error_{};
   std::uint64_t messages_ = 0;
   std::uint64_t line_ = 0;
@@ -102,8 +124,10 @@ class CsvStreamSource : public SampleSource {
   bool have_pending_ = false;
   bool started_ = false;
   SampleFrame pending_{};
-  std::uint64_t next_t_us_ = 0;  // expected time of the next frame
+  std::uint64_t grid_t_us_ = 0;  // time of the next slot of the grid
   std::uint64_t gap_left_ = 0;   // missing frames still to deliver before pending_
+  std::uint64_t last_t_us_ = 0;  // the last row delivered: its time and line
+  std::uint64_t last_line_ = 0;
 };
 
 namespace detail {
