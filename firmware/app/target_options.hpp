@@ -8,7 +8,7 @@
 //     --dump FILE           write the schema text there (default: the console)
 //     --steps N             stop after N samples (default: the whole stream)
 //     --publish-every N     samples between schema publications (default 100; 0: at the end)
-//     --period-us P         sample period (default: from the first two rows)
+//     --period-us P         sample period (default: inferred from the rows' times)
 //     --sensors N           n; must match the stream's header (default: the header's)
 //     --window W --max-lag T --every K --learning-rate L --epsilon E --dims D
 //                           the method (defaults: the paper's I-a, dsp::EstimatorConfig{})

@@ -428,6 +428,11 @@ void print_counters(const RunResult& r) {
               static_cast<unsigned long long>(r.source.samples_missing),
               static_cast<unsigned long long>(r.source.gaps),
               static_cast<unsigned long long>(r.source.malformed));
+  if (r.source.off_grid != 0) {
+    std::printf("timestamp jitter: %llu samples off the sample grid (each taken into its slot), at most %llu us\n",
+                static_cast<unsigned long long>(r.source.off_grid),
+                static_cast<unsigned long long>(r.source.max_jitter_us));
+  }
 }
 
 dsp::EstimatorConfig config_from(const host_sim::MethodParameters& m, std::uint16_t sensors) {
@@ -603,7 +608,7 @@ int main(int argc, char** argv) {
   replay->add_option("file", file, "recorded stream: CSV t_us,s0,s1,... or a candump -l log")->required();
   replay->add_option("--can-map", can_map, "candump logs: the CAN map, TOML (default: the default map)");
   replay->add_option("--truth", truth_file, "true layout, CSV sensor,x_m,y_m[,z_m]: adds the error metrics");
-  replay->add_option("--period-us", period_us, "sample period (default: from the first two rows)");
+  replay->add_option("--period-us", period_us, "sample period (default: inferred from the rows' times)");
   replay->add_option("--out", replay_out, "directory for errors.csv, positions, matrices");
   replay->add_option("--dump", replay_dump, "write the final schema as exact text (firmware/app/schema_text.hpp), as the target images do");
   replay_overrides.add_to(*replay);

@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   cli.add_option("--idle-exit-ms", idle_exit_ms, "edges: stop after this long without an edge (0: never)");
   cli.add_flag("--start-on-first-edge", first_edge, "edges: phase the sample grid on the first edge (config key)");
   cli.add_option("--lead-in", lead_in, "edges: with --start-on-first-edge, instants before the first edge");
-  cli.add_option("--period-us", period_us, "--replay: sample period (default: from the first two rows)");
+  cli.add_option("--period-us", period_us, "--replay: sample period (default: inferred from the rows' times)");
   CLI11_PARSE(cli, argc, argv);
 
   try {

@@ -641,7 +641,9 @@ Scenario parse_scenario(std::string_view toml_text, std::string_view source) {
     f.noisy = faults.sensor_list("noisy");
     f.noisy_sigma_codes = faults.number("noisy_sigma_codes", Range{0.0, 1e5}, f.noisy_sigma_codes);
     f.sample_loss = faults.number("sample_loss", Range{0.0, 1.0, false, true}, f.sample_loss);
-    faults.finish("dead, stuck, stuck_code, noisy, noisy_sigma_codes, sample_loss");
+    f.timestamp_jitter_us = static_cast<std::uint32_t>(
+        faults.integer("timestamp_jitter_us", 0, 100'000'000, f.timestamp_jitter_us));
+    faults.finish("dead, stuck, stuck_code, noisy, noisy_sigma_codes, sample_loss, timestamp_jitter_us");
   }
   reader.finish("run, method, arena, light, robot, pair, motion, obstacles, faults");
 

@@ -24,19 +24,23 @@ constexpr double kRayStartOffset_m = 1e-4;
 constexpr std::uint64_t kNoiseStream = 0;
 constexpr std::uint64_t kQuadrupedStream = 3;
 constexpr std::uint64_t kFaultStream = 4;  // its own, so a scenario without faults is unchanged
+// Timestamp jitter: its own too, so the codes and missing samples of a scenario with
+// jitter are those of the same scenario without it.
+constexpr std::uint64_t kTimestampStream = 5;
 
 }  // namespace
 
 struct SimulatedSource::Impl {
   Impl(const Scenario& s, std::uint64_t seed_value)
       : scenario(s), seed(seed_value), world(World::from(s)), noise(derive_seed(seed_value, kNoiseStream)),
-        faults(derive_seed(seed_value, kFaultStream)) {}
+        faults(derive_seed(seed_value, kFaultStream)), timestamps(derive_seed(seed_value, kTimestampStream)) {}
 
   Scenario scenario;
   std::uint64_t seed;
   World world;
   RandomStream noise;
   RandomStream faults;
+  RandomStream timestamps;
   std::optional<KheperaFleet> fleet;
   std::optional<Quadruped> walker;
 
@@ -214,6 +218,12 @@ hal::ReadStatus SimulatedSource::read(hal::SampleFrame& out) {
   out.t_us = m.step * m.scenario.step_us;
   out.missing = 0;
   const FaultParameters& f = m.scenario.faults;
+  if (f.timestamp_jitter_us > 0) {
+    const double jitter = static_cast<double>(f.timestamp_jitter_us);
+    const auto off = static_cast<std::int64_t>(std::llround(m.timestamps.uniform(-jitter, jitter)));
+    const auto t = static_cast<std::int64_t>(out.t_us) + off;
+    out.t_us = t > 0 ? static_cast<std::uint64_t>(t) : 0U;
+  }
   if (f.any()) {
     for (std::uint16_t k : f.noisy) {
       out.codes[k] = to_code(static_cast<double>(out.codes[k]) + f.noisy_sigma_codes * m.faults.normal());

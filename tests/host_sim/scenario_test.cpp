@@ -180,6 +180,12 @@ TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
   EXPECT_NE(e.problem().find("sensor 12 does not exist"), std::string::npos) << e.what();
   const ScenarioError loss = error_of(replaced(read_text("ia_faults"), "sample_loss = 0.05", "sample_loss = 1.5"));
   EXPECT_EQ(loss.key(), "faults.sample_loss");
+  EXPECT_EQ(parse_scenario(replaced(read_text("ia_faults"), "sample_loss = 0.05", "timestamp_jitter_us = 5000"), "j.toml")
+                .faults.timestamp_jitter_us,
+            5000U);
+  const ScenarioError jitter =
+      error_of(replaced(read_text("ia_faults"), "sample_loss = 0.05", "timestamp_jitter_us = -1"));
+  EXPECT_EQ(jitter.key(), "faults.timestamp_jitter_us");
   const ScenarioError variant =
       error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nvariant = \"fancy\""));
   EXPECT_EQ(variant.key(), "method.variant");

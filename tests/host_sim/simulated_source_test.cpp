@@ -544,5 +544,41 @@ TEST(SimulatedSource, FaultsAreInjectedAsConfigured) {
   EXPECT_EQ(sim.stats().samples_missing, missing);
 }
 
+TEST(SimulatedSource, TimestampJitterMovesOnlyTheTimes) {
+  Scenario sc = load_scenario("ia_faults");
+  sc.steps = 4000;
+  Scenario jittered_sc = sc;
+  jittered_sc.faults.timestamp_jitter_us = 10000;
+  SimulatedSource clean(sc, 2);
+  SimulatedSource jittered(jittered_sc, 2);
+  hal::SampleFrame f, g;
+  std::int64_t lo = 0, hi = 0;
+  std::uint64_t off = 0;
+  for (std::uint64_t s = 0; s < 4000; ++s) {
+    ASSERT_EQ(clean.read(f), hal::ReadStatus::ok);
+    ASSERT_EQ(jittered.read(g), hal::ReadStatus::ok);
+    ASSERT_EQ(f.t_us, s * 64000U);
+    // Its own random stream: the codes and the lost samples are those without it.
+    ASSERT_EQ(f.missing, g.missing) << s;
+    for (std::size_t k = 0; k < 12; ++k) ASSERT_EQ(f.codes[k], g.codes[k]) << s;
+    const std::int64_t d = static_cast<std::int64_t>(g.t_us) - static_cast<std::int64_t>(f.t_us);
+    ASSERT_LE(d, 10000) << s;
+    ASSERT_GE(d, s == 0 ? 0 : -10000) << s;  // never before 0
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+    off += d != 0 ? 1U : 0U;
+  }
+  EXPECT_LT(lo, -9900);  // uniform over the whole range
+  EXPECT_GT(hi, 9900);
+  EXPECT_GT(off, 3990U);
+  SimulatedSource again(jittered_sc, 2);  // deterministic
+  ASSERT_EQ(again.read(f), hal::ReadStatus::ok);
+  ASSERT_EQ(again.read(f), hal::ReadStatus::ok);
+  SimulatedSource first(jittered_sc, 2);
+  ASSERT_EQ(first.read(g), hal::ReadStatus::ok);
+  ASSERT_EQ(first.read(g), hal::ReadStatus::ok);
+  EXPECT_EQ(f.t_us, g.t_us);
+}
+
 }  // namespace
 }  // namespace bodyschema::host_sim

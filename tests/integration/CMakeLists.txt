@@ -1,6 +1,6 @@
 add_executable(paper_scenarios_test paper_scenarios_test.cpp)
 target_link_libraries(paper_scenarios_test PRIVATE GTest::gtest GTest::gtest_main
-  bodyschema::app bodyschema::host_sim bodyschema::host_report)
+  bodyschema::app bodyschema::host_sim bodyschema::host_report bodyschema::hal_replay)
 target_include_directories(paper_scenarios_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 bodyschema_warnings(paper_scenarios_test)
 

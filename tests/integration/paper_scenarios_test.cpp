@@ -6,15 +6,19 @@
 // results (Fig. 6: about 0.1 at 8,000 steps for I-a (c); Fig. 7: 0.2 for I-b at 10,000).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 #include <span>
+#include <unistd.h>
 #include <vector>
 
 #include "app/application.hpp"
 #include "dsp/body_schema_estimator.hpp"
+#include "hal/replay/csv_replay_source.hpp"
 #include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
 #include "host_sim/simulated_source.hpp"
+#include "recording_source.hpp"
 #include "report_sink.hpp"
 
 namespace bodyschema {
@@ -26,10 +30,9 @@ struct Outcome {
   std::uint64_t excluded = 0;
 };
 
-Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
-  host_sim::Scenario scenario = host_sim::load_scenario(name);
-  scenario.steps = steps;
-  host_sim::SimulatedSource sim(scenario, seed);
+// The firmware on `source`, with the method and truth of `scenario`.
+Outcome run_on(hal::SampleSource& source, const host_sim::Scenario& scenario, std::uint64_t seed) {
+  const host_sim::SimulatedSource sim(scenario, seed);  // for the truth only
   const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   std::vector<float> truth(static_cast<std::size_t>(c.sensor_count) * c.dims);
   const auto t = sim.truth_positions();
@@ -45,9 +48,16 @@ Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
   dsp::BodySchemaEstimator est;
   EXPECT_EQ(est.init(c, {static_cast<std::byte*>(p), bytes}), dsp::Status::ok);
   firmware::ReportSink sink(truth, c.dims, {});
-  firmware::Application app(sim, sink, est, {.publish_every = 100, .max_samples = 0});
+  firmware::Application app(source, sink, est, {.publish_every = 100, .max_samples = 0});
   EXPECT_EQ(app.run(), firmware::StopReason::end_of_stream);
   return {sink.rows(), est.counters(), est.excluded_sensors()};
+}
+
+Outcome run(const std::string& name, std::uint64_t steps, std::uint64_t seed) {
+  host_sim::Scenario scenario = host_sim::load_scenario(name);
+  scenario.steps = steps;
+  host_sim::SimulatedSource sim(scenario, seed);
+  return run_on(sim, scenario, seed);
 }
 
 double procrustes_at(const Outcome& o, std::uint64_t step) {
@@ -85,6 +95,51 @@ TEST(PaperScenarios, IaWithSensorFaultsExcludesThemAndKeepsTheOthersWithinPointF
     EXPECT_GT(o.counters.skipped_flat, 0U);
   }
   EXPECT_LE(sum / 3.0, 0.15);
+}
+
+// Timestamp jitter (beyond the paper): ia_faults recorded with every t_us up to 10 ms
+// (a sixth of the 64 ms step) off the grid, replayed from the file with the period
+// inferred: every row is taken into its slot, so the map is the one of the run without
+// jitter, to the bit, at every step.
+TEST(PaperScenarios, IaWithTimestampJitterReplaysToTheSameMap) {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    host_sim::Scenario scenario = host_sim::load_scenario("ia_faults");
+    scenario.steps = 8000;
+    const Outcome clean = run("ia_faults", 8000, seed);
+    scenario.faults.timestamp_jitter_us = 10000;
+    char path[] = "/tmp/bodyschema_jitter_XXXXXX";
+    const int fd = mkstemp(path);
+    ASSERT_GE(fd, 0);
+    close(fd);
+    {
+      std::FILE* f = std::fopen(path, "w");
+      ASSERT_NE(f, nullptr);
+      host_sim::SimulatedSource sim(scenario, seed);
+      firmware::RecordingSource recording(sim, f);
+      hal::SampleFrame frame;
+      while (recording.read(frame) == hal::ReadStatus::ok) {
+      }
+      std::fclose(f);
+    }
+    hal::CsvReplaySource replay;
+    ASSERT_TRUE(replay.open(path)) << replay.last_error();
+    EXPECT_NEAR(replay.sample_period_us(), 64000.0, 2.0);  // inferred from jittered rows
+    const Outcome jittered = run_on(replay, scenario, seed);
+    std::remove(path);
+    EXPECT_GT(replay.stats().off_grid, 7900U) << "seed " << seed;
+    EXPECT_LT(replay.stats().max_jitter_us, 32000U) << "seed " << seed;
+    EXPECT_EQ(replay.stats().gaps + replay.stats().malformed, 0U) << replay.take_warnings();
+    ASSERT_EQ(jittered.rows.size(), clean.rows.size());
+    for (std::size_t k = 0; k < clean.rows.size(); ++k) {
+      ASSERT_EQ(jittered.rows[k].procrustes, clean.rows[k].procrustes) << "seed " << seed << ", row " << k;
+    }
+    EXPECT_EQ(jittered.excluded, clean.excluded);
+    std::printf("ia_faults with 10 ms of timestamp jitter, seed %llu: procrustes %.4f at 8000 steps, as without; "
+                "%llu samples off the grid, at most %llu us\n",
+                static_cast<unsigned long long>(seed), procrustes_at(jittered, 8000),
+                static_cast<unsigned long long>(replay.stats().off_grid),
+                static_cast<unsigned long long>(replay.stats().max_jitter_us));
+  }
 }
 
 TEST(PaperScenarios, IaRotationClearOfAliasingWithinPointZeroFive) {

@@ -178,38 +178,37 @@ bool CsvStreamSource::infer_period(std::uint32_t& period_us) {
     for (; at > 0 && spacing[at - 1] > d; --at) spacing[at] = spacing[at - 1];
     spacing[at] = d;
   }
-  const std::uint64_t median = n > 0 ? spacing[(n - 1) / 2] : 0;
-  // ...then the first rows' slots, counted row to row in medians (a jump of several is
-  // a gap; a repeated or earlier time is skipped), give span / slots...
+  std::uint64_t period = n > 0 ? spacing[(n - 1) / 2] : 0;
+  // ...then every row refines it: a row whose distance from the last row taken is
+  // within a quarter period of a whole number of periods is taken, its slot counted
+  // on from that row's, and the period becomes its time since the first row over its
+  // slot. A row further off (much jitter on either row, or a row out of place) is
+  // passed over and misleads nothing. The span's jitter is
+  // divided by the slots, so the nominal grid of a jittered recording stays on the
+  // rows to the end; an exactly periodic recording keeps its period exactly.
+  // (Until the span holds 16 periods the median is the better estimate, and it is the
+  // one used.)
+  const std::uint64_t median = period;
   std::uint64_t slots = 0;
-  std::size_t prev = 0;
-  for (std::size_t k = 1; k < found && median > 0; ++k) {
-    if (t[k] <= t[prev]) continue;
-    const std::uint64_t step = (t[k] - t[prev] + median / 2) / median;
-    if (step == 0) continue;
+  std::uint64_t taken = found > 0 ? t[0] : 0;
+  const auto take = [&](std::uint64_t time) {
+    if (period == 0 || time <= taken) return;
+    const std::uint64_t d = time - taken;
+    const std::uint64_t step = (d + period / 2) / period;
+    const std::uint64_t nominal = step * period;
+    const std::uint64_t off = d > nominal ? d - nominal : nominal - d;
+    // (While the median is used every later row is taken: row to row, a whole number
+    // of periods is unambiguous for jitter under a quarter period.)
+    if (step == 0 || (slots >= kPeriodRows && off >= period / 4)) return;
     slots += step;
-    prev = k;
-  }
-  std::uint64_t period = slots > 0 ? (t[prev] - t[0] + slots / 2) / slots : median;
-  // ...and every later row refines it: its slot is its time from the first row in
-  // periods, and span / slot the period. Each row's estimate depends on that row alone
-  // (a misplaced row misleads only itself), the span's jitter is divided by the slots,
-  // and the period kept is that of the last row that fell within an eighth of a period
-  // of its predicted slot. So the nominal grid of a jittered recording follows the rows
-  // to the end (jitter up to about a quarter period), and an exactly periodic recording
-  // keeps its period exactly.
-  std::uint64_t tracked = period;
-  while (found == kPeriodRows && r != Row::end && r != Row::fatal && tracked > 0) {
+    taken = time;
+    period = slots >= kPeriodRows ? (time - t[0] + slots / 2) / slots : median;
+  };
+  for (std::size_t k = 1; k < found; ++k) take(t[k]);
+  while (found == kPeriodRows && r != Row::end && r != Row::fatal) {
     std::uint64_t time = 0;
     r = next_row(time, pending_);
-    if (r != Row::ok || time <= t[0]) continue;
-    const std::uint64_t span = time - t[0];
-    const std::uint64_t slot = (span + tracked / 2) / tracked;
-    if (slot == 0) continue;
-    const std::uint64_t nominal = slot * tracked;
-    const std::uint64_t off = span > nominal ? span - nominal : nominal - span;
-    tracked = (span + slot / 2) / slot;
-    if (off < tracked / 8) period = tracked;
+    if (r == Row::ok) take(time);
   }
   hook_ = hook;
   if (found < 2 || period == 0 || period > 0xFFFF'FFFFULL) {

@@ -180,6 +180,12 @@ struct FaultParameters {
   std::vector<std::uint16_t> noisy;   ///< extra Gaussian noise of noisy_sigma_codes
   double noisy_sigma_codes = 800.0;
   double sample_loss = 0.0;           ///< probability that a sensor's sample is missing
+  /// Timestamp jitter: each frame's t_us is off the step grid by a uniform draw in
+  /// [-timestamp_jitter_us, +timestamp_jitter_us] (rounded to a microsecond, never below
+  /// 0), from a random stream of its own: codes and missing samples are those of the
+  /// scenario without it. Beyond half a step, a reader of the recording sees gaps and
+  /// duplicates (hal/semihost/csv_stream_source.hpp).
+  std::uint32_t timestamp_jitter_us = 0;
   [[nodiscard]] bool any() const {
     return !dead.empty() || !stuck.empty() || !noisy.empty() || sample_loss > 0.0;
   }

@@ -9,9 +9,10 @@
 //   64000,2051,,...          <- an empty field is a missing sample
 //
 //   - The sample period is given, or inferred when the stream is opened: the median
-//     spacing of the first 16 rows, refined over the whole stream (span / slots from
-//     every row within a quarter period of its slot), so a jittered recording gives its
-//     period and an exactly periodic one keeps it. (Inference reads the stream twice.)
+//     spacing of the first 16 rows, refined over the whole stream (span / slots, the
+//     slots counted row to row), so a recording with jitter of up to about a quarter
+//     period gives its period and an exactly periodic one keeps it. (Inference reads
+//     the stream twice.)
 //   - Rows are placed on the nominal sample grid: slot k at t0 + k * period, t0 the
 //     first row's time. A row less than half a period from the next slot is that
 //     slot's sample (timestamp jitter): it is delivered with the slot's time, counted in
@@ -68,7 +69,7 @@ class CsvStreamSource : public SampleSource {
   ~CsvStreamSource() = default;
 
   /// Reads the header from `reader` (positioned at the start). `name` (kept by pointer,
-  /// may be null) prefixes messages. period_us = 0: infer it from the first two rows.
+  /// may be null) prefixes messages. period_us = 0: infer it from the rows (above).
   /// Returns false with last_error() set when the stream cannot be used at all.
   bool open(ByteReader& reader, const char* name, std::uint32_t period_us = 0,
             std::uint8_t adc_bits = 12);
