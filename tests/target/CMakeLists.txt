@@ -1,5 +1,5 @@
 # tests/target: host tests of the code that runs on the targets but has no hardware in
-# it: the recorded-stream parser of hal/semihost (against hal/replay's host reader), the
+# it: the recorded-stream parser of hal/semihost (from files through hal/replay and from memory), the
 # schema text both builds write for the host/target comparison, the firmware images'
 # command line, and the STM32F4 drivers' bookkeeping (DMA halves, CAN frame packing).
 # The images themselves are tested in the cross build (firmware/mps2_an386, label
