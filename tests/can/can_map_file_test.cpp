@@ -6,7 +6,6 @@
 #include <array>
 #include <fstream>
 #include <random>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -100,19 +99,31 @@ std::vector<DbcSignal> dbc_signals(const std::string& dbc, const std::string& me
   std::istringstream in(dbc.substr(at));
   std::string line;
   std::getline(in, line);  // the BO_ line
-  const std::regex sg(R"(^ SG_ (\w+) (M |m(\d+) )?: (\d+)\|(\d+)@1\+ \(1,0\) .*$)");
   while (std::getline(in, line) && !line.empty()) {
-    std::smatch m;
-    if (!std::regex_match(line, m, sg)) {
-      ADD_FAILURE() << "not an unsigned Intel signal: " << line;
+    // " SG_ Name [M |mN ]: start|length@1+ (1,0) [lo|hi] "unit" receiver"
+    std::istringstream words(line);
+    std::string sg, name, mux, colon, layout;
+    words >> sg >> name >> mux;
+    if (mux == ":") {  // not multiplexed: that was the colon
+      colon = mux;
+      mux.clear();
+    } else {
+      words >> colon;
+    }
+    words >> layout;
+    DbcSignal s;
+    s.name = name;
+    s.multiplexor = mux == "M";
+    if (mux.size() > 1 && mux[0] == 'm') s.mux = std::stoi(mux.substr(1));
+    const std::size_t bar = layout.find('|');
+    const std::size_t at = layout.find('@');
+    if (sg != "SG_" || colon != ":" || bar == std::string::npos || at == std::string::npos ||
+        layout.substr(at) != "@1+" || line.find("(1,0)") == std::string::npos) {
+      ADD_FAILURE() << "not an unsigned Intel signal of scale 1: " << line;
       continue;
     }
-    DbcSignal s;
-    s.name = m[1];
-    s.multiplexor = m[2] == "M ";
-    if (m[3].matched) s.mux = std::stoi(m[3]);
-    s.start = static_cast<unsigned>(std::stoul(m[4]));
-    s.length = static_cast<unsigned>(std::stoul(m[5]));
+    s.start = static_cast<unsigned>(std::stoul(layout.substr(0, bar)));
+    s.length = static_cast<unsigned>(std::stoul(layout.substr(bar + 1, at - bar - 1)));
     out.push_back(s);
   }
   return out;
