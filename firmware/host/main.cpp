@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "app/application.hpp"
+#include "app/event_csv_sink.hpp"
 #include "app/schema_text_sink.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/can_protocol/can_map.hpp"
@@ -404,17 +405,11 @@ void write_outputs(const fs::path& dir, const std::vector<RunResult>& runs, cons
     write_matrix(dir / ("similarity_" + tag + ".csv"), s.similarity, n);
   }
   {
-    std::ofstream out(dir / "events.csv");
-    out << "sequence,step,kind,label,parts,sensors\n";
-    for (const dsp::MorphologyEvent& e : first.events) {
-      out << e.sequence << ',' << e.sample << ','
-          << (e.kind == dsp::MorphologyEvent::Kind::split ? "split" : "merge") << ','
-          << static_cast<unsigned>(e.label) << ',' << static_cast<unsigned>(e.parts) << ',';
-      const char* sep = "";
-      for (std::size_t k = 0; k < 64; ++k)
-        if ((e.members >> k) & 1U) { out << sep << k; sep = " "; }
-      out << '\n';
-    }
+    std::FILE* out = std::fopen((dir / "events.csv").c_str(), "w");
+    if (out == nullptr) throw std::runtime_error("cannot write " + (dir / "events.csv").string());
+    firmware::write_event_csv_header(out);
+    for (const dsp::MorphologyEvent& e : first.events) firmware::write_event_csv_row(out, e);
+    std::fclose(out);
   }
   if (!first.cluster_rows.empty()) {
     std::ofstream out(dir / "clusters.csv");
@@ -445,6 +440,11 @@ void print_counters(const RunResult& r) {
               static_cast<unsigned long long>(r.source.samples_missing),
               static_cast<unsigned long long>(r.source.gaps),
               static_cast<unsigned long long>(r.source.malformed));
+  if (r.source.off_grid != 0) {
+    std::printf("timestamp jitter: %llu samples off the sample grid (each taken into its slot), at most %llu us\n",
+                static_cast<unsigned long long>(r.source.off_grid),
+                static_cast<unsigned long long>(r.source.max_jitter_us));
+  }
 }
 
 dsp::EstimatorConfig config_from(const host_sim::MethodParameters& m, std::uint16_t sensors) {
@@ -553,6 +553,7 @@ int cmd_replay(const std::string& file, const std::string& truth_file, std::uint
     return 2;
   }
   dsp::EstimatorConfig config;
+  dsp::apply_method(config, dsp::Method::robust);  // the programs' default, as for run
   config.sensor_count = src.sensor_count();
   overrides.apply(config);
   if (const dsp::Status st = dsp::validate(config); st != dsp::Status::ok) {
@@ -620,7 +621,7 @@ int main(int argc, char** argv) {
   replay->add_option("file", file, "recorded stream: CSV t_us,s0,s1,... or a candump -l log")->required();
   replay->add_option("--can-map", can_map, "candump logs: the CAN map, TOML (default: the default map)");
   replay->add_option("--truth", truth_file, "true layout, CSV sensor,x_m,y_m[,z_m]: adds the error metrics");
-  replay->add_option("--period-us", period_us, "sample period (default: from the first two rows)");
+  replay->add_option("--period-us", period_us, "sample period (default: inferred from the rows' times)");
   replay->add_option("--out", replay_out, "directory for errors.csv, positions, matrices");
   replay->add_option("--dump", replay_dump, "write the final schema as exact text (firmware/app/schema_text.hpp), as the target images do");
   replay_overrides.add_to(*replay);
