@@ -161,22 +161,28 @@ bool CsvStreamSource::infer_period(std::uint32_t& period_us) {
   hook_ = nullptr;
   // First the median of the positive spacings of the first rows (robust to a gap or a
   // repeated row among them)...
-  std::array<std::uint64_t, kPeriodRows> t{};
+  // (Two passes, no array of times: the stack is what the I-a image is short of.)
+  std::array<std::uint64_t, kPeriodRows> spacing{};
   std::size_t found = 0;
+  std::size_t n = 0;
+  std::uint64_t first = 0;
+  std::uint64_t previous = 0;
   Row r = Row::ok;
   while (found < kPeriodRows) {
-    r = next_row(t[found], pending_);
+    std::uint64_t time = 0;
+    r = next_row(time, pending_);
     if (r == Row::end || r == Row::fatal) break;
-    if (r == Row::ok) ++found;
-  }
-  std::array<std::uint64_t, kPeriodRows> spacing{};
-  std::size_t n = 0;
-  for (std::size_t k = 1; k < found; ++k) {
-    if (t[k] <= t[k - 1]) continue;
-    const std::uint64_t d = t[k] - t[k - 1];
-    std::size_t at = n++;
-    for (; at > 0 && spacing[at - 1] > d; --at) spacing[at] = spacing[at - 1];
-    spacing[at] = d;
+    if (r != Row::ok) continue;
+    if (found == 0) {
+      first = time;
+    } else if (time > previous) {
+      const std::uint64_t d = time - previous;
+      std::size_t at = n++;
+      for (; at > 0 && spacing[at - 1] > d; --at) spacing[at] = spacing[at - 1];
+      spacing[at] = d;
+    }
+    previous = time;
+    ++found;
   }
   std::uint64_t period = n > 0 ? spacing[(n - 1) / 2] : 0;
   // ...then every row refines it: a row whose distance from the last row taken is
@@ -190,7 +196,7 @@ bool CsvStreamSource::infer_period(std::uint32_t& period_us) {
   // one used.)
   const std::uint64_t median = period;
   std::uint64_t slots = 0;
-  std::uint64_t taken = found > 0 ? t[0] : 0;
+  std::uint64_t taken = first;
   const auto take = [&](std::uint64_t time) {
     if (period == 0 || time <= taken) return;
     const std::uint64_t d = time - taken;
@@ -202,13 +208,19 @@ bool CsvStreamSource::infer_period(std::uint32_t& period_us) {
     if (step == 0 || (slots >= kPeriodRows && off >= period / 4)) return;
     slots += step;
     taken = time;
-    period = slots >= kPeriodRows ? (time - t[0] + slots / 2) / slots : median;
+    period = slots >= kPeriodRows ? (time - first + slots / 2) / slots : median;
   };
-  for (std::size_t k = 1; k < found; ++k) take(t[k]);
-  while (found == kPeriodRows && r != Row::end && r != Row::fatal) {
-    std::uint64_t time = 0;
-    r = next_row(time, pending_);
-    if (r == Row::ok) take(time);
+  // The second pass: every row from the first one on (the first is `first` itself).
+  if (found >= 2 && period != 0 && rewind_to(data_start)) {
+    bool at_first = true;
+    for (;;) {
+      std::uint64_t time = 0;
+      r = next_row(time, pending_);
+      if (r == Row::end || r == Row::fatal) break;
+      if (r != Row::ok) continue;
+      if (!at_first) take(time);
+      at_first = false;
+    }
   }
   hook_ = hook;
   if (found < 2 || period == 0 || period > 0xFFFF'FFFFULL) {
