@@ -81,6 +81,32 @@ std::size_t Clustering::update(std::span<const float> similarity, float epsilon,
     }
   }
 
+  // An unchanged partition (the common case): every component's members share one old
+  // label and no two components share one. Then each component's majority is that label
+  // with no rival, every claim below succeeds, and the labels stay as they are. Roots are
+  // each component's first member, so a root is met before its members.
+  {
+    std::uint64_t used = 0;
+    std::size_t roots = 0;
+    bool same = true;
+    for (std::size_t i = 0; i < n_ && same; ++i) {
+      const std::uint8_t r = find(static_cast<std::uint8_t>(i));
+      if (r == i) {
+        const std::uint64_t bit = std::uint64_t{1} << labels_[i];
+        same = (used & bit) == 0;
+        used |= bit;
+        ++roots;
+      } else {
+        same = labels_[i] == labels_[r];
+      }
+    }
+    if (same) {
+      count_ = roots;
+      updated_ = true;
+      return count_;
+    }
+  }
+
   // Each component's majority old label (ties to the smaller label).
   count_ = 0;
   for (std::size_t r = 0; r < n_; ++r) {

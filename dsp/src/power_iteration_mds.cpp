@@ -29,6 +29,39 @@ float dot(const float* a, const float* b, std::size_t n) {
 // as dot() does (so the same floats), four rows at a time so that each v[j] is loaded
 // once for four rows and the four sums stay in registers.
 void multiply(const float* b, const float* v, std::size_t n, float* y) {
+#if defined(__ARM_FP) && !defined(__aarch64__)
+  if (n == 12) {
+    // The paper's 12 sensors on a 32-bit Arm FPU: v held in s16-s27, each row loaded in
+    // one VLDM and summed with 12 VMLAs from +0 in increasing j (the same floats as
+    // below), 15 instructions a row against about 33.
+    const float zero = 0.0f;
+    __asm__ volatile(
+        "vldmia %[v], {s16-s27}\n\t"
+        ".rept 12\n\t"
+        "vldmia %[b]!, {s0-s11}\n\t"
+        "vmov.f32 s28, %[zero]\n\t"
+        "vmla.f32 s28, s0, s16\n\t"
+        "vmla.f32 s28, s1, s17\n\t"
+        "vmla.f32 s28, s2, s18\n\t"
+        "vmla.f32 s28, s3, s19\n\t"
+        "vmla.f32 s28, s4, s20\n\t"
+        "vmla.f32 s28, s5, s21\n\t"
+        "vmla.f32 s28, s6, s22\n\t"
+        "vmla.f32 s28, s7, s23\n\t"
+        "vmla.f32 s28, s8, s24\n\t"
+        "vmla.f32 s28, s9, s25\n\t"
+        "vmla.f32 s28, s10, s26\n\t"
+        "vmla.f32 s28, s11, s27\n\t"
+        "vstmia %[y]!, {s28}\n\t"
+        ".endr"
+        : [b] "+r"(b), [y] "+r"(y)
+        : [v] "r"(v), [zero] "t"(zero)
+        : "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s16",
+          "s17", "s18", "s19", "s20", "s21", "s22", "s23", "s24", "s25", "s26", "s27", "s28",
+          "memory");
+    return;
+  }
+#endif
   std::size_t i = 0;
   for (; i + 4 <= n; i += 4) {
     const float* r0 = b + i * n;
