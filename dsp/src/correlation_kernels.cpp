@@ -203,13 +203,15 @@ struct ArmCurveState {
 
 // r[l], the 8 lanes' sums and the largest top half for l < 8 blocks (blocks > 0); lists
 // the end (in r) of every block that attains it and returns how many.
-// W = 256 w, ns = -256 S_i, inv_i24 = inv_i 2^24; p, sj, inv_j from lag 8 k.
+// W = 256 w, ns = -256 S_i, inv_i24 = inv_i 2^24; p, sj, inv_j from lag 8 k; fresh: the
+// lanes start at +0 instead of st.acc.
 [[gnu::noinline]] std::size_t curve_blocks_armv7em(const std::int32_t* p_begin,
                                                    const std::int32_t* sj_begin,
                                                    const float* inv_j_begin, float* r,
                                                    std::size_t blocks, std::int32_t w,
                                                    std::int32_t ns_i, float inv_i24,
-                                                   float** block_end, ArmCurveState& st) {
+                                                   float** block_end, ArmCurveState& st,
+                                                   bool fresh) {
   register const std::int32_t* p __asm__("r0") = p_begin;
   register const std::int32_t* sj __asm__("r1") = sj_begin;
   register const float* inv_j __asm__("r2") = inv_j_begin;
@@ -219,12 +221,25 @@ struct ArmCurveState {
   register std::int32_t ns __asm__("r6") = ns_i;
   register std::uint32_t top __asm__("r12") = st.top16;
   register float** tops __asm__("lr") = block_end;
-  register float* acc __asm__("r7") = st.acc;
+  register std::uintptr_t acc __asm__("r7") = reinterpret_cast<std::uintptr_t>(st.acc) | (fresh ? 1U : 0U);
   register float inv_i __asm__("s24") = inv_i24;
   __asm__ volatile(
+      // The lanes' address, bit 0 set: start them at +0 (the first chunk; cheaper than
+      // zeroing st.acc in C++, which becomes a memset call).
+      "tst r7, #1\n\t"
+      "bic r7, r7, #1\n\t"
       "vmov s28, r7\n\t"  // the lanes' address, for the end
       "vmov s29, lr\n\t"  // the start of the list
+      "beq 4f\n\t"
+      "mov r8, #0\n\t"
+      "vmov s16, s17, r8, r8\n\t"
+      "vmov s18, s19, r8, r8\n\t"
+      "vmov s20, s21, r8, r8\n\t"
+      "vmov s22, s23, r8, r8\n\t"
+      "b 5f\n\t"
+      "4:\n\t"
       "vldm r7, {s16-s23}\n\t"
+      "5:\n\t"
       "sub r7, r4, r0\n\t"
       "tst r7, #32\n\t"  // an odd number of blocks enters at the second
       "bne 3f\n\t"
@@ -271,7 +286,7 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
   const std::int32_t w256 = in.window * 256;
   const std::int32_t ns = in.reference_sum * -256;
   const float inv_i24 = in.reference_inv * 0x1p24f;
-  ArmCurveState st{{0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f}, 0U};
+  ArmCurveState st;  // the lanes start at +0 in the first chunk's block loop
   float* block_end[kArmChunkBlocks];
   // The exact maximum so far among lags whose top half is `run16`, the largest so far;
   // ties to the lag nearest the centre, the lower one first (lags come in order).
@@ -322,13 +337,16 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
     st.top16 = 0x80008000U;
     const std::size_t listed =
         curve_blocks_armv7em(in.sums + l0, in.partner_sums + l0, in.partner_inv + l0, r + l0,
-                             nb, w256, ns, inv_i24, block_end, st);
+                             nb, w256, ns, inv_i24, block_end, st, b0 == 0);
     if (enter(static_cast<std::int16_t>(st.top16 & 0xFFFFU))) {
       for (std::size_t k = 0; k < listed; ++k) {
         const auto begin = static_cast<std::size_t>(block_end[k] - r) - 8;
         consider(begin, begin + 8 < lags ? begin + 8 : lags);
       }
     }
+  }
+  if (blocks == 0) {
+    for (float& a : st.acc) a = 0.0f;
   }
   std::int32_t tail16 = INT16_MIN;
   for (std::size_t l = 8 * blocks; l < lags; ++l) {
