@@ -3,6 +3,8 @@
 #include <new>
 #include <type_traits>
 
+#include "correlation_kernels.hpp"
+
 namespace bodyschema::dsp {
 
 namespace {
@@ -188,7 +190,9 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
     const std::size_t last = (end - p < j - i) ? i + (end - p) : j;
     const PartnerWindow& partner = covariance_.prepare_partner(j, ready);
     covariance_.catch_up_run(i, last, j);
-    if (ready) {
+    if (ready && confident_ == nullptr && config_.similarity != Similarity::smoothed_curve) {
+      evaluate_run(i, last, j, partner);
+    } else if (ready) {
       for (std::size_t ii = i; ii < last; ++ii) {
         const WindowStats reference = covariance_.reference_window(ii);
         const PairEstimate e = correlate(covariance_.pair_sums(ii, j), reference, partner,
@@ -222,6 +226,40 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
       i = 0;
       ++j;
     }
+  }
+}
+
+void BodySchemaEstimator::evaluate_run(std::size_t first, std::size_t last, std::size_t j,
+                                       const PartnerWindow& partner) {
+  // The paper's rule (eqs. 3 and 8 into eqs. 7 and 9) for pairs (first .. last - 1, j):
+  // what correlate() and IncrementalMap::update() do pair by pair, with the partner's
+  // part of the curve's input set once for the run.
+  if (partner.flat || !partner.has_statistics) {
+    counters_.skipped_flat += last - first;
+    return;
+  }
+  detail::CurveInput in;
+  in.partner_sums = partner.sums.data();
+  in.partner_exact_sums = partner.exact_sums.empty() ? nullptr : partner.exact_sums.data();
+  in.partner_inv = partner.inv_sd.data();
+  in.lags = lag_count(config_.max_lag);
+  in.window = static_cast<std::int32_t>(config_.window);
+  in.padded = partner.padded;  // r_scratch_ holds lag_stride(max_lag) floats
+  const detail::CurveKernel curve = detail::curve_kernel();
+  const auto max_lag = static_cast<std::int32_t>(config_.max_lag);
+  for (std::size_t i = first; i < last; ++i) {
+    const std::int64_t spread = covariance_.reference_spread(i);
+    if (spread <= 0) {
+      ++counters_.skipped_flat;
+      continue;
+    }
+    in.sums = covariance_.pair_sums(i, j).data();
+    in.reference_sum = covariance_.reference_sum(i);
+    in.reference_inv = covariance_.reference_inv_sd(i, spread);
+    const detail::CurvePeak peak = curve(in, r_scratch_.data());
+    map_.update(i, j, static_cast<std::int16_t>(static_cast<std::int32_t>(peak.lag) - max_lag),
+                peak.mean);
+    ++counters_.evaluations;
   }
 }
 

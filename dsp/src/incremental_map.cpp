@@ -22,24 +22,4 @@ bool IncrementalMap::init(std::size_t sensors, float learning_rate, float initia
   return true;
 }
 
-void IncrementalMap::update(std::size_t i, std::size_t j, std::int16_t tdoa, float similarity) {
-  update_replacing_similarity(i, j, tdoa, smoothed_similarity(i, j, similarity));
-}
-
-void IncrementalMap::update_replacing_similarity(std::size_t i, std::size_t j,
-                                                 std::int16_t tdoa, float similarity) {
-  const float magnitude = static_cast<float>(tdoa < 0 ? -tdoa : tdoa);
-  set(i, j, tdoa, keep_ * distance_[i * n_ + j] + rate_ * magnitude, similarity);
-}
-
-void IncrementalMap::set(std::size_t i, std::size_t j, std::int16_t tdoa, float f,
-                         float similarity) {
-  distance_[i * n_ + j] = f;
-  distance_[j * n_ + i] = f;
-  similarity_[i * n_ + j] = similarity;
-  similarity_[j * n_ + i] = similarity;
-  last_tdoa_[i * n_ + j] = tdoa;
-  last_tdoa_[j * n_ + i] = static_cast<std::int16_t>(-tdoa);
-}
-
 }  // namespace bodyschema::dsp

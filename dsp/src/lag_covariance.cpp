@@ -344,15 +344,18 @@ WindowStats LagCovariance::reference_window(std::size_t i) const {
   s.sum = reference_sum_[i];
   s.sq_sum = reference_sq_sum_[i];
   s.spread = static_cast<std::int64_t>(window_) * s.sq_sum - std::int64_t{s.sum} * s.sum;
+  s.inv_sd = reference_inv_sd(i, s.spread);
+  return s;
+}
+
+float LagCovariance::reference_inv_sd(std::size_t i, std::int64_t spread) const {
   if (!ring_inv_sd_.empty()) {
     // The reference window ends at t = u - T: ring slot head + T, already inverted.
     const std::size_t ends = lag_count(max_lag_);
     const std::size_t slot = ring_head_ + max_lag_;
-    s.inv_sd = ring_inv_sd_[i * ends + (slot < ends ? slot : slot - ends)];
-  } else {
-    s.inv_sd = inverse_spread(s.spread);
+    return ring_inv_sd_[i * ends + (slot < ends ? slot : slot - ends)];
   }
-  return s;
+  return inverse_spread(spread);
 }
 
 }  // namespace bodyschema::dsp

@@ -151,6 +151,8 @@ class BodySchemaEstimator {
 
  private:
   void evaluate_slice(std::size_t phase);
+  void evaluate_run(std::size_t first, std::size_t last, std::size_t j,
+                    const PartnerWindow& partner);
   bool init_extensions(const EstimatorConfig& config, Arena& carver);
   void round_step(std::size_t phase);
   [[nodiscard]] std::uint64_t healthy_sensors() const;

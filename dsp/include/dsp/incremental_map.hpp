@@ -31,11 +31,16 @@ class IncrementalMap {
             float initial_similarity, Arena& arena);
 
   /// Applies eqs. 7 and 9 to pair (i, j) with a fresh TDOA and similarity.
-  void update(std::size_t i, std::size_t j, std::int16_t tdoa, float similarity);
+  void update(std::size_t i, std::size_t j, std::int16_t tdoa, float similarity) {
+    update_replacing_similarity(i, j, tdoa, smoothed_similarity(i, j, similarity));
+  }
   /// Eq. 7 for F-hat; R-hat_ij is set to `similarity`, already smoothed by the caller
   /// (Similarity::smoothed_curve).
   void update_replacing_similarity(std::size_t i, std::size_t j, std::int16_t tdoa,
-                                   float similarity);
+                                   float similarity) {
+    const float magnitude = static_cast<float>(tdoa < 0 ? -tdoa : tdoa);
+    set(i, j, tdoa, keep_ * distance_[i * n_ + j] + rate_ * magnitude, similarity);
+  }
 
   /// Eq. 9 for R-hat_ij with a fresh similarity, without writing it.
   [[nodiscard]] float smoothed_similarity(std::size_t i, std::size_t j, float similarity) const {
@@ -43,7 +48,14 @@ class IncrementalMap {
   }
   /// Writes pair (i, j)'s entries as computed by the caller (ConfidentDistance's D_ij
   /// and a similarity already smoothed), and its latest raw TDOA (eq. 3's argmax).
-  void set(std::size_t i, std::size_t j, std::int16_t tdoa, float distance, float similarity);
+  void set(std::size_t i, std::size_t j, std::int16_t tdoa, float distance, float similarity) {
+    distance_[i * n_ + j] = distance;
+    distance_[j * n_ + i] = distance;
+    similarity_[i * n_ + j] = similarity;
+    similarity_[j * n_ + i] = similarity;
+    last_tdoa_[i * n_ + j] = tdoa;
+    last_tdoa_[j * n_ + i] = static_cast<std::int16_t>(-tdoa);
+  }
 
   [[nodiscard]] float distance(std::size_t i, std::size_t j) const { return distance_[i * n_ + j]; }
   [[nodiscard]] float similarity(std::size_t i, std::size_t j) const {

@@ -253,6 +253,11 @@ class LagCovariance {
            std::int64_t{reference_sum_[i]} * reference_sum_[i];
   }
 
+  /// Its sum x alone (reference_window(i).sum). O(1).
+  [[nodiscard]] std::int32_t reference_sum(std::size_t i) const { return reference_sum_[i]; }
+  /// reference_window(i).inv_sd, given spread = reference_spread(i).
+  [[nodiscard]] float reference_inv_sd(std::size_t i, std::int64_t spread) const;
+
   /// Lag sums of pair (i, j), index l = d + T; current after catch_up(i, j).
   [[nodiscard]] std::span<const std::int32_t> pair_sums(std::size_t i, std::size_t j) const {
     return {sums_.data() + pair_index(i, j) * stride_, lag_count(max_lag_)};
