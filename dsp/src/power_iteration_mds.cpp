@@ -122,12 +122,21 @@ void PowerIterationMds::double_centre(std::span<const float> distances) {
   float grand = 0.0f;
   for (std::size_t i = 0; i < n_; ++i) {
     float s = 0.0f;
-    for (std::size_t j = 0; j < n_; ++j) {
-      const float d = everyone || included(j) ? distances[i * n_ + j] : 0.0f;
-      b_[i * n_ + j] = d * d;
-      s += d * d;
+    if (everyone) {
+      for (std::size_t j = 0; j < n_; ++j) {
+        const float d = distances[i * n_ + j];
+        b_[i * n_ + j] = d * d;
+        s += d * d;
+      }
+      row_mean[i] = s * inv_n;
+    } else {
+      for (std::size_t j = 0; j < n_; ++j) {
+        const float d = included(j) ? distances[i * n_ + j] : 0.0f;
+        b_[i * n_ + j] = d * d;
+        s += d * d;
+      }
+      row_mean[i] = included(i) ? s * inv_n : 0.0f;
     }
-    row_mean[i] = everyone || included(i) ? s * inv_n : 0.0f;
     grand += row_mean[i];
   }
   grand *= inv_n;
@@ -152,6 +161,8 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
                                        float tolerance) {
   float* v = vectors_.data() + k * n_;
   float* y = work_.data();
+  const std::uint64_t all = n_ >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n_) - 1U;
+  const bool everyone = (included_ & all) == all;
   const auto project_out_found = [&](float* x) {
     for (std::size_t m = 0; m < k; ++m) {
       const float* u = vectors_.data() + m * n_;
@@ -207,8 +218,12 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
   for (int pass = 0; pass < 2; ++pass) {
     for (std::size_t it = 0; it < max_iterations; ++it) {
       multiply(b_.data(), v, n_, y);
-      for (std::size_t i = 0; i < n_; ++i) {
-        y[i] = included(i) ? y[i] + shift * v[i] : 0.0f;
+      // With everyone included and no shift this would add +-0 to each y[i], which leaves
+      // it as it is (multiply() sums from +0, so no y[i] is -0): skipped.
+      if (!everyone || shift != 0.0f) {
+        for (std::size_t i = 0; i < n_; ++i) {
+          y[i] = included(i) ? y[i] + shift * v[i] : 0.0f;
+        }
       }
       project_out_found(y);
       if (!normalise(y)) {
