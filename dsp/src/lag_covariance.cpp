@@ -348,14 +348,5 @@ WindowStats LagCovariance::reference_window(std::size_t i) const {
   return s;
 }
 
-float LagCovariance::reference_inv_sd(std::size_t i, std::int64_t spread) const {
-  if (!ring_inv_sd_.empty()) {
-    // The reference window ends at t = u - T: ring slot head + T, already inverted.
-    const std::size_t ends = lag_count(max_lag_);
-    const std::size_t slot = ring_head_ + max_lag_;
-    return ring_inv_sd_[i * ends + (slot < ends ? slot : slot - ends)];
-  }
-  return inverse_spread(spread);
-}
 
 }  // namespace bodyschema::dsp
