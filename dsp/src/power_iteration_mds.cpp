@@ -18,6 +18,33 @@ namespace {
 }
 
 float dot(const float* a, const float* b, std::size_t n) {
+#if defined(__ARM_FP) && !defined(__aarch64__)
+  if (n == 12) {
+    // As multiply() below: both vectors in one VLDM each, 12 VMLAs from +0 in order.
+    float s = 0.0f;
+    __asm__ volatile(
+        "vldmia %[a], {s0-s11}\n\t"
+        "vldmia %[b], {s16-s27}\n\t"
+        "vmla.f32 %[s], s0, s16\n\t"
+        "vmla.f32 %[s], s1, s17\n\t"
+        "vmla.f32 %[s], s2, s18\n\t"
+        "vmla.f32 %[s], s3, s19\n\t"
+        "vmla.f32 %[s], s4, s20\n\t"
+        "vmla.f32 %[s], s5, s21\n\t"
+        "vmla.f32 %[s], s6, s22\n\t"
+        "vmla.f32 %[s], s7, s23\n\t"
+        "vmla.f32 %[s], s8, s24\n\t"
+        "vmla.f32 %[s], s9, s25\n\t"
+        "vmla.f32 %[s], s10, s26\n\t"
+        "vmla.f32 %[s], s11, s27\n\t"
+        : [s] "+t"(s)
+        : [a] "r"(a), [b] "r"(b)
+        : "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s16",
+          "s17", "s18", "s19", "s20", "s21", "s22", "s23", "s24", "s25", "s26", "s27",
+          "memory");
+    return s;
+  }
+#endif
   float s = 0.0f;
   for (std::size_t i = 0; i < n; ++i) {
     s = mul_add(s, a[i], b[i]);
