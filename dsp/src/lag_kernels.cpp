@@ -727,11 +727,25 @@ void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_
   }
   for (std::size_t l = 4 * blocks; l < lags; ++l) {
     std::int32_t acc = sums[l];
-    if (count == 10) {  // a whole round pending (the schedule's usual case): unrolled
-#pragma GCC unroll 10
-      for (std::size_t k = 0; k < 10; ++k) {
-        acc = smlad(a[k], b[l + k], acc);
-      }
+    if (count == 10) {  // a whole round pending (the schedule's usual case): unrolled,
+      // two samples per pair of LDRDs (22 instructions against about 45 from the C++)
+      const std::uint32_t* pa = a;
+      const std::uint32_t* pb = b + l;
+      std::uint32_t a0;
+      std::uint32_t a1;
+      std::uint32_t b0;
+      std::uint32_t b1;
+      __asm__(
+          ".rept 5\n\t"
+          "ldrd %[a0], %[a1], [%[pa]], #8\n\t"
+          "ldrd %[b0], %[b1], [%[pb]], #8\n\t"
+          "smlad %[acc], %[a0], %[b0], %[acc]\n\t"
+          "smlad %[acc], %[a1], %[b1], %[acc]\n\t"
+          ".endr"
+          : [acc] "+r"(acc), [pa] "+r"(pa), [pb] "+r"(pb), [a0] "=&r"(a0), [a1] "=&r"(a1),
+            [b0] "=&r"(b0), [b1] "=&r"(b1)
+          : "m"(*reinterpret_cast<const std::uint32_t(*)[10]>(a)),
+            "m"(*reinterpret_cast<const std::uint32_t(*)[10]>(b + l)));
     } else {
       for (std::size_t k = 0; k < count; ++k) {
         acc = smlad(a[k], b[l + k], acc);
