@@ -256,15 +256,21 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
       if (!normalise(y)) {
         break;
       }
-      float moved = 0.0f;
-      for (std::size_t i = 0; i < n_; ++i) {
-        const float d = std::fabs(y[i] - v[i]);
-        moved = d > moved ? d : moved;
-        v[i] = y[i];
-      }
       ++used;
-      if (tolerance > 0.0f && moved < tolerance) {
-        break;
+      if (tolerance > 0.0f) {
+        float moved = 0.0f;
+        for (std::size_t i = 0; i < n_; ++i) {
+          const float d = std::fabs(y[i] - v[i]);
+          moved = d > moved ? d : moved;
+          v[i] = y[i];
+        }
+        if (moved < tolerance) {
+          break;
+        }
+      } else {  // a fixed number of iterations (update_vector): no convergence test
+        for (std::size_t i = 0; i < n_; ++i) {
+          v[i] = y[i];
+        }
       }
     }
     multiply(b_.data(), v, n_, y);
