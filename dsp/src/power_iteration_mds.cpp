@@ -52,6 +52,36 @@ float dot(const float* a, const float* b, std::size_t n) {
   return s;
 }
 
+// x[i] *= c for i < n.
+void scale(float* x, float c, std::size_t n) {
+#if defined(__ARM_FP) && !defined(__aarch64__)
+  if (n == 12) {
+    __asm__ volatile(
+        "vldmia %[x], {s0-s11}\n\t"
+        "vmul.f32 s0, s0, %[c]\n\t"
+        "vmul.f32 s1, s1, %[c]\n\t"
+        "vmul.f32 s2, s2, %[c]\n\t"
+        "vmul.f32 s3, s3, %[c]\n\t"
+        "vmul.f32 s4, s4, %[c]\n\t"
+        "vmul.f32 s5, s5, %[c]\n\t"
+        "vmul.f32 s6, s6, %[c]\n\t"
+        "vmul.f32 s7, s7, %[c]\n\t"
+        "vmul.f32 s8, s8, %[c]\n\t"
+        "vmul.f32 s9, s9, %[c]\n\t"
+        "vmul.f32 s10, s10, %[c]\n\t"
+        "vmul.f32 s11, s11, %[c]\n\t"
+        "vstmia %[x], {s0-s11}\n\t"
+        :
+        : [x] "r"(x), [c] "t"(c)
+        : "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "memory");
+    return;
+  }
+#endif
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] *= c;
+  }
+}
+
 // y[i] = dot(row i of b, v) for i < n, each row summed in increasing j from 0.0f exactly
 // as dot() does (so the same floats), four rows at a time so that each v[j] is loaded
 // once for four rows and the four sums stay in registers.
@@ -205,9 +235,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
       return false;
     }
     const float inv = 1.0f / norm;
-    for (std::size_t i = 0; i < n_; ++i) {
-      x[i] *= inv;
-    }
+    scale(x, inv, n_);
     return true;
   };
 
