@@ -146,6 +146,107 @@ void multiply(const float* b, const float* v, std::size_t n, float* y) {
   }
 }
 
+// Double centring for n = 12 with everyone included on a 32-bit Arm FPU, the same floats
+// as the C++ in double_centre (b = d d; s += d d is one VMLA, the product rounded first).
+#if defined(__ARM_FP) && !defined(__aarch64__)
+// b[j] = d[j]^2 for j < 12; returns the sum of the squares from +0 in increasing j.
+float squares12(const float* d, float* b) {
+  float s = 0.0f;
+  __asm__ volatile(
+        "vldmia %[d], {s0-s11}\n\t"
+        "vmla.f32 %[s], s0, s0\n\t"
+        "vmla.f32 %[s], s1, s1\n\t"
+        "vmla.f32 %[s], s2, s2\n\t"
+        "vmla.f32 %[s], s3, s3\n\t"
+        "vmla.f32 %[s], s4, s4\n\t"
+        "vmla.f32 %[s], s5, s5\n\t"
+        "vmla.f32 %[s], s6, s6\n\t"
+        "vmla.f32 %[s], s7, s7\n\t"
+        "vmla.f32 %[s], s8, s8\n\t"
+        "vmla.f32 %[s], s9, s9\n\t"
+        "vmla.f32 %[s], s10, s10\n\t"
+        "vmla.f32 %[s], s11, s11\n\t"
+        "vmul.f32 s0, s0, s0\n\t"
+        "vmul.f32 s1, s1, s1\n\t"
+        "vmul.f32 s2, s2, s2\n\t"
+        "vmul.f32 s3, s3, s3\n\t"
+        "vmul.f32 s4, s4, s4\n\t"
+        "vmul.f32 s5, s5, s5\n\t"
+        "vmul.f32 s6, s6, s6\n\t"
+        "vmul.f32 s7, s7, s7\n\t"
+        "vmul.f32 s8, s8, s8\n\t"
+        "vmul.f32 s9, s9, s9\n\t"
+        "vmul.f32 s10, s10, s10\n\t"
+        "vmul.f32 s11, s11, s11\n\t"
+        "vstmia %[b], {s0-s11}\n\t"
+      : [s] "+t"(s)
+      : [d] "r"(d), [b] "r"(b)
+      : "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "memory");
+  return s;
+}
+
+// b[j] = -0.5 (((b[j] - mean_i) - mean[j]) + grand) for j < 12.
+void centre_row12(float* b, const float* mean, float mean_i, float grand) {
+  const float half = -0.5f;
+  __asm__ volatile(
+        "vldmia %[m], {s16-s27}\n\t"
+        "vldmia %[b], {s0-s11}\n\t"
+        "vsub.f32 s0, s0, %[ri]\n\t"
+        "vsub.f32 s0, s0, s16\n\t"
+        "vadd.f32 s0, s0, %[g]\n\t"
+        "vmul.f32 s0, s0, %[h]\n\t"
+        "vsub.f32 s1, s1, %[ri]\n\t"
+        "vsub.f32 s1, s1, s17\n\t"
+        "vadd.f32 s1, s1, %[g]\n\t"
+        "vmul.f32 s1, s1, %[h]\n\t"
+        "vsub.f32 s2, s2, %[ri]\n\t"
+        "vsub.f32 s2, s2, s18\n\t"
+        "vadd.f32 s2, s2, %[g]\n\t"
+        "vmul.f32 s2, s2, %[h]\n\t"
+        "vsub.f32 s3, s3, %[ri]\n\t"
+        "vsub.f32 s3, s3, s19\n\t"
+        "vadd.f32 s3, s3, %[g]\n\t"
+        "vmul.f32 s3, s3, %[h]\n\t"
+        "vsub.f32 s4, s4, %[ri]\n\t"
+        "vsub.f32 s4, s4, s20\n\t"
+        "vadd.f32 s4, s4, %[g]\n\t"
+        "vmul.f32 s4, s4, %[h]\n\t"
+        "vsub.f32 s5, s5, %[ri]\n\t"
+        "vsub.f32 s5, s5, s21\n\t"
+        "vadd.f32 s5, s5, %[g]\n\t"
+        "vmul.f32 s5, s5, %[h]\n\t"
+        "vsub.f32 s6, s6, %[ri]\n\t"
+        "vsub.f32 s6, s6, s22\n\t"
+        "vadd.f32 s6, s6, %[g]\n\t"
+        "vmul.f32 s6, s6, %[h]\n\t"
+        "vsub.f32 s7, s7, %[ri]\n\t"
+        "vsub.f32 s7, s7, s23\n\t"
+        "vadd.f32 s7, s7, %[g]\n\t"
+        "vmul.f32 s7, s7, %[h]\n\t"
+        "vsub.f32 s8, s8, %[ri]\n\t"
+        "vsub.f32 s8, s8, s24\n\t"
+        "vadd.f32 s8, s8, %[g]\n\t"
+        "vmul.f32 s8, s8, %[h]\n\t"
+        "vsub.f32 s9, s9, %[ri]\n\t"
+        "vsub.f32 s9, s9, s25\n\t"
+        "vadd.f32 s9, s9, %[g]\n\t"
+        "vmul.f32 s9, s9, %[h]\n\t"
+        "vsub.f32 s10, s10, %[ri]\n\t"
+        "vsub.f32 s10, s10, s26\n\t"
+        "vadd.f32 s10, s10, %[g]\n\t"
+        "vmul.f32 s10, s10, %[h]\n\t"
+        "vsub.f32 s11, s11, %[ri]\n\t"
+        "vsub.f32 s11, s11, s27\n\t"
+        "vadd.f32 s11, s11, %[g]\n\t"
+        "vmul.f32 s11, s11, %[h]\n\t"
+        "vstmia %[b], {s0-s11}\n\t"
+      :
+      : [b] "r"(b), [m] "r"(mean), [ri] "t"(mean_i), [g] "t"(grand), [h] "t"(half)
+      : "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s16", "s17",
+        "s18", "s19", "s20", "s21", "s22", "s23", "s24", "s25", "s26", "s27", "memory");
+}
+#endif
+
 }  // namespace
 
 bool PowerIterationMds::init(std::size_t sensors, std::size_t dims, Arena& arena) {
@@ -180,10 +281,17 @@ void PowerIterationMds::double_centre(std::span<const float> distances) {
   for (std::size_t i = 0; i < n_; ++i) {
     float s = 0.0f;
     if (everyone) {
-      for (std::size_t j = 0; j < n_; ++j) {
-        const float d = distances[i * n_ + j];
-        b_[i * n_ + j] = d * d;
-        s += d * d;
+#if defined(__ARM_FP) && !defined(__aarch64__)
+      if (n_ == 12) {
+        s = squares12(distances.data() + i * n_, b_.data() + i * n_);
+      } else
+#endif
+      {
+        for (std::size_t j = 0; j < n_; ++j) {
+          const float d = distances[i * n_ + j];
+          b_[i * n_ + j] = d * d;
+          s += d * d;
+        }
       }
       row_mean[i] = s * inv_n;
     } else {
@@ -198,6 +306,14 @@ void PowerIterationMds::double_centre(std::span<const float> distances) {
   }
   grand *= inv_n;
   if (everyone) {
+#if defined(__ARM_FP) && !defined(__aarch64__)
+    if (n_ == 12) {
+      for (std::size_t i = 0; i < n_; ++i) {
+        centre_row12(b_.data() + i * n_, row_mean, row_mean[i], grand);
+      }
+      return;
+    }
+#endif
     for (std::size_t i = 0; i < n_; ++i) {
       for (std::size_t j = 0; j < n_; ++j) {
         b_[i * n_ + j] = -0.5f * (((b_[i * n_ + j] - row_mean[i]) - row_mean[j]) + grand);
