@@ -52,6 +52,56 @@ float dot(const float* a, const float* b, std::size_t n) {
   return s;
 }
 
+// x[i] -= c u[i] for i < n (VMLS rounds the product, then subtracts: the same floats).
+void subtract_scaled(float* x, const float* u, float c, std::size_t n) {
+#if defined(__ARM_FP) && !defined(__aarch64__)
+  if (n == 12) {
+    __asm__ volatile(
+        "vldmia %[x], {s0-s11}\n\t"
+        "vldmia %[u], {s16-s27}\n\t"
+        "vmls.f32 s0, s16, %[c]\n\t"
+        "vmls.f32 s1, s17, %[c]\n\t"
+        "vmls.f32 s2, s18, %[c]\n\t"
+        "vmls.f32 s3, s19, %[c]\n\t"
+        "vmls.f32 s4, s20, %[c]\n\t"
+        "vmls.f32 s5, s21, %[c]\n\t"
+        "vmls.f32 s6, s22, %[c]\n\t"
+        "vmls.f32 s7, s23, %[c]\n\t"
+        "vmls.f32 s8, s24, %[c]\n\t"
+        "vmls.f32 s9, s25, %[c]\n\t"
+        "vmls.f32 s10, s26, %[c]\n\t"
+        "vmls.f32 s11, s27, %[c]\n\t"
+        "vstmia %[x], {s0-s11}\n\t"
+        :
+        : [x] "r"(x), [u] "r"(u), [c] "t"(c)
+        : "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s16",
+          "s17", "s18", "s19", "s20", "s21", "s22", "s23", "s24", "s25", "s26", "s27",
+          "memory");
+    return;
+  }
+#endif
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] -= c * u[i];
+  }
+}
+
+// to[i] = from[i] for i < n.
+void copy_vector(float* to, const float* from, std::size_t n) {
+#if defined(__ARM_FP) && !defined(__aarch64__)
+  if (n == 12) {
+    __asm__ volatile("vldmia %[f], {s0-s11}\n\tvstmia %[t], {s0-s11}"
+                     :
+                     : [t] "r"(to), [f] "r"(from)
+                     : "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10",
+                       "s11", "memory");
+    return;
+  }
+#endif
+  for (std::size_t i = 0; i < n; ++i) {
+    to[i] = from[i];
+  }
+}
+
 // x[i] *= c for i < n.
 void scale(float* x, float c, std::size_t n) {
 #if defined(__ARM_FP) && !defined(__aarch64__)
@@ -339,10 +389,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
   const auto project_out_found = [&](float* x) {
     for (std::size_t m = 0; m < k; ++m) {
       const float* u = vectors_.data() + m * n_;
-      const float c = dot(u, x, n_);
-      for (std::size_t i = 0; i < n_; ++i) {
-        x[i] -= c * u[i];
-      }
+      subtract_scaled(x, u, dot(u, x, n_), n_);
     }
   };
   const auto normalise = [&](float* x) {
@@ -412,9 +459,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
           break;
         }
       } else {  // a fixed number of iterations (update_vector): no convergence test
-        for (std::size_t i = 0; i < n_; ++i) {
-          v[i] = y[i];
-        }
+        copy_vector(v, y, n_);
       }
     }
     multiply(b_.data(), v, n_, y);
