@@ -90,7 +90,40 @@ inline std::uint32_t load_pair(const std::int16_t* p) {
 
 void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int16_t* hi,
                   std::size_t count) {
-  std::size_t m = 0;
+  std::size_t m = count / 8 * 8;
+  if (m != 0) {
+    // 8 words a turn: single LDRs (the samples need not be word aligned), PKHBT/PKHTB,
+    // one STM per 4 words: 20 instructions against 28 from the C++ below.
+    const std::int16_t* l = lo;
+    const std::int16_t* h = hi;
+    std::uint32_t* out = packed;
+    const std::uint32_t* end = packed + m;
+    __asm__ volatile(
+        "1:\n\t"
+        "ldr r4, [%[l]], #4\n\t"
+        "ldr r5, [%[l]], #4\n\t"
+        "ldr r6, [%[h]], #4\n\t"
+        "ldr r7, [%[h]], #4\n\t"
+        "pkhbt r8, r4, r6, lsl #16\n\t"
+        "pkhtb r9, r6, r4, asr #16\n\t"
+        "pkhbt r10, r5, r7, lsl #16\n\t"
+        "pkhtb r11, r7, r5, asr #16\n\t"
+        "stmia %[out]!, {r8-r11}\n\t"
+        "ldr r4, [%[l]], #4\n\t"
+        "ldr r5, [%[l]], #4\n\t"
+        "ldr r6, [%[h]], #4\n\t"
+        "ldr r7, [%[h]], #4\n\t"
+        "pkhbt r8, r4, r6, lsl #16\n\t"
+        "pkhtb r9, r6, r4, asr #16\n\t"
+        "pkhbt r10, r5, r7, lsl #16\n\t"
+        "pkhtb r11, r7, r5, asr #16\n\t"
+        "stmia %[out]!, {r8-r11}\n\t"
+        "cmp %[out], %[end]\n\t"
+        "bne 1b\n\t"
+        : [l] "+r"(l), [h] "+r"(h), [out] "+r"(out)
+        : [end] "r"(end)
+        : "r4", "r5", "r6", "r7", "r8", "r9", "r10", "r11", "cc", "memory");
+  }
   for (; m + 4 <= count; m += 4) {
     const std::uint32_t l0 = load_pair(lo + m);  // x[m] | x[m + 1] << 16
     const std::uint32_t h0 = load_pair(hi + m);
