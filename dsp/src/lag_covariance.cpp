@@ -300,16 +300,18 @@ void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_
         }
         // a[r] = (x_i(t - r), -x_i(t - r - w)), newest first, as the kernel wants.
         std::uint32_t* a = reference_packed_.data() + g * every_;
-        const std::span<const std::int16_t> entering = history_.run_back_from(i + g, t);
-        const std::span<const std::int16_t> leaving = history_.run_back_from(i + g, t - w);
-        if (entering.size() >= pending && leaving.size() >= pending) {
-          pack_reference_(a, entering.data(), leaving.data(), pending);
-        } else {
-          for (std::size_t r = 0; r < pending; ++r) {
-            const auto back = static_cast<std::int64_t>(r);
-            a[r] = detail::pack16(history_.at(i + g, t - back),
-                                  -history_.at(i + g, t - back - w));
-          }
+        // In contiguous pieces: where the ring wraps under either run, the next piece
+        // starts at slot 0 (at most three pieces).
+        for (std::size_t r = 0; r < pending;) {
+          const auto back = static_cast<std::int64_t>(r);
+          const std::span<const std::int16_t> entering = history_.run_back_from(i + g, t - back);
+          const std::span<const std::int16_t> leaving =
+              history_.run_back_from(i + g, t - back - w);
+          std::size_t piece = pending - r;
+          piece = entering.size() < piece ? entering.size() : piece;
+          piece = leaving.size() < piece ? leaving.size() : piece;
+          pack_reference_(a + r, entering.data(), leaving.data(), piece);
+          r += piece;
         }
         packed[g] = a;
       }
