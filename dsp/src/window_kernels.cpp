@@ -240,16 +240,29 @@ std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
                           std::int32_t* sq_sum0, const std::int16_t* /*x*/,
                           const std::uint32_t* packed, std::size_t lags, std::size_t window) {
   // The first window: S += the low half (SXTAH), Q += its square (SMLABB).
+  // Four words a turn: one LDM, two low halves side by side (PKHBT), then S and Q two
+  // samples at a time with SMLAD by (1, 1) and by themselves (integers: the same sums).
   std::int32_t s = 0;
   std::int32_t q = 0;
-  std::size_t m = 0;
-  for (; m + 4 <= window; m += 4) {
-#pragma GCC unroll 4
-    for (std::size_t k = 0; k < 4; ++k) {
-      __asm__("sxtah %0, %0, %2\n\tsmlabb %1, %2, %2, %1"
-              : "+r"(s), "+r"(q)
-              : "r"(packed[m + k]));
-    }
+  std::size_t m = window / 4 * 4;
+  if (m != 0) {
+    const std::uint32_t* p = packed;
+    const std::uint32_t* end = packed + m;
+    const std::uint32_t ones = 0x00010001U;
+    __asm__ volatile(
+        "1:\n\t"
+        "ldmia %[p]!, {r4-r7}\n\t"
+        "pkhbt r4, r4, r5, lsl #16\n\t"
+        "pkhbt r6, r6, r7, lsl #16\n\t"
+        "smlad %[s], r4, %[ones], %[s]\n\t"
+        "smlad %[q], r4, r4, %[q]\n\t"
+        "smlad %[s], r6, %[ones], %[s]\n\t"
+        "smlad %[q], r6, r6, %[q]\n\t"
+        "cmp %[p], %[end]\n\t"
+        "bne 1b\n\t"
+        : [s] "+r"(s), [q] "+r"(q), [p] "+r"(p)
+        : [end] "r"(end), [ones] "r"(ones)
+        : "r4", "r5", "r6", "r7", "cc", "memory");
   }
   for (; m < window; ++m) {
     __asm__("sxtah %0, %0, %2\n\tsmlabb %1, %2, %2, %1" : "+r"(s), "+r"(q) : "r"(packed[m]));
