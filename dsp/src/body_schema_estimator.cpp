@@ -179,6 +179,7 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
     return;
   }
   const bool ready = covariance_.ready();
+  detail::CurveInput in;
   // Walk (i, j) from pair index `begin`: pairs are ordered by j, then i, so the slice is
   // a few runs of pairs sharing a partner j, each caught up together.
   std::size_t j = 1;
@@ -191,7 +192,7 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
     const PartnerWindow& partner = covariance_.prepare_partner(j, ready);
     covariance_.catch_up_run(i, last, j);
     if (ready && confident_ == nullptr && config_.similarity != Similarity::smoothed_curve) {
-      evaluate_run(i, last, j, partner);
+      evaluate_run(i, last, j, partner, in);
     } else if (ready) {
       for (std::size_t ii = i; ii < last; ++ii) {
         const WindowStats reference = covariance_.reference_window(ii);
@@ -230,15 +231,15 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
 }
 
 void BodySchemaEstimator::evaluate_run(std::size_t first, std::size_t last, std::size_t j,
-                                       const PartnerWindow& partner) {
+                                       const PartnerWindow& partner, detail::CurveInput& in) {
   // The paper's rule (eqs. 3 and 8 into eqs. 7 and 9) for pairs (first .. last - 1, j):
   // what correlate() and IncrementalMap::update() do pair by pair, with the partner's
-  // part of the curve's input set once for the run.
+  // part of the curve's input set once for the run (`in`: the slice's, every field it
+  // reads set here, so that it is initialised once a slice rather than once a run).
   if (partner.flat || !partner.has_statistics) {
     counters_.skipped_flat += last - first;
     return;
   }
-  detail::CurveInput in;
   in.partner_sums = partner.sums.data();
   in.partner_exact_sums = partner.exact_sums.empty() ? nullptr : partner.exact_sums.data();
   in.partner_inv = partner.inv_sd.data();

@@ -48,6 +48,10 @@
 
 namespace bodyschema::dsp {
 
+namespace detail {
+struct CurveInput;
+}  // namespace detail
+
 struct EstimatorCounters {
   std::uint64_t samples = 0;          ///< frames accepted
   std::uint64_t frames_rejected = 0;  ///< frames with the wrong number of codes
@@ -152,7 +156,7 @@ class BodySchemaEstimator {
  private:
   void evaluate_slice(std::size_t phase);
   void evaluate_run(std::size_t first, std::size_t last, std::size_t j,
-                    const PartnerWindow& partner);
+                    const PartnerWindow& partner, detail::CurveInput& in);
   bool init_extensions(const EstimatorConfig& config, Arena& carver);
   void round_step(std::size_t phase);
   [[nodiscard]] std::uint64_t healthy_sensors() const;
