@@ -183,10 +183,12 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
   // Walk (i, j) from pair index `begin`: pairs are ordered by j, then i, so the slice is
   // a few runs of pairs sharing a partner j, each caught up together.
   std::size_t j = 1;
-  while (pair_index(0, j + 1) <= begin) {
+  std::size_t first_of_j = 0;  // pair_index(0, j), stepped without a multiplication
+  while (first_of_j + j <= begin) {
+    first_of_j += j;
     ++j;
   }
-  std::size_t i = begin - pair_index(0, j);
+  std::size_t i = begin - first_of_j;
   for (std::size_t p = begin; p < end;) {
     const std::size_t last = (end - p < j - i) ? i + (end - p) : j;
     const PartnerWindow& partner = covariance_.prepare_partner(j, ready);

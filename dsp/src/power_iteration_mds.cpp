@@ -426,9 +426,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
       cold_start();
     }
   }
-  for (std::size_t i = 0; i < n_; ++i) {
-    previous_[i] = v[i];
-  }
+  copy_vector(previous_.data(), v, n_);
 
   std::size_t used = 0;
   float shift = 0.0f;
