@@ -221,7 +221,8 @@ struct ArmCurveState {
   register std::int32_t ns __asm__("r6") = ns_i;
   register std::uint32_t top __asm__("r12") = st.top16;
   register float** tops __asm__("lr") = block_end;
-  register std::uintptr_t acc __asm__("r7") = reinterpret_cast<std::uintptr_t>(st.acc) | (fresh ? 1U : 0U);
+  register std::uintptr_t acc __asm__("r7") =
+      reinterpret_cast<std::uintptr_t>(st.acc) | (fresh ? 1U : 0U);
   register float inv_i __asm__("s24") = inv_i24;
   __asm__ volatile(
       // The lanes' address, bit 0 set: start them at +0 (the first chunk; cheaper than

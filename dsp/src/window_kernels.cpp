@@ -100,6 +100,7 @@ void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int1
     const std::uint32_t* end = packed + m;
     __asm__ volatile(
         "1:\n\t"
+        ".rept 2\n\t"
         "ldr r4, [%[l]], #4\n\t"
         "ldr r5, [%[l]], #4\n\t"
         "ldr r6, [%[h]], #4\n\t"
@@ -109,15 +110,7 @@ void pack_armv7em(std::uint32_t* packed, const std::int16_t* lo, const std::int1
         "pkhbt r10, r5, r7, lsl #16\n\t"
         "pkhtb r11, r7, r5, asr #16\n\t"
         "stmia %[out]!, {r8-r11}\n\t"
-        "ldr r4, [%[l]], #4\n\t"
-        "ldr r5, [%[l]], #4\n\t"
-        "ldr r6, [%[h]], #4\n\t"
-        "ldr r7, [%[h]], #4\n\t"
-        "pkhbt r8, r4, r6, lsl #16\n\t"
-        "pkhtb r9, r6, r4, asr #16\n\t"
-        "pkhbt r10, r5, r7, lsl #16\n\t"
-        "pkhtb r11, r7, r5, asr #16\n\t"
-        "stmia %[out]!, {r8-r11}\n\t"
+        ".endr\n\t"
         "cmp %[out], %[end]\n\t"
         "bne 1b\n\t"
         : [l] "+r"(l), [h] "+r"(h), [out] "+r"(out)
