@@ -253,6 +253,11 @@ class LagCovariance {
            std::int64_t{reference_sum_[i]} * reference_sum_[i];
   }
 
+  /// Its sum x alone (reference_window(i).sum). O(1).
+  [[nodiscard]] std::int32_t reference_sum(std::size_t i) const { return reference_sum_[i]; }
+  /// reference_window(i).inv_sd, given spread = reference_spread(i).
+  [[nodiscard]] float reference_inv_sd(std::size_t i, std::int64_t spread) const;
+
   /// Lag sums of pair (i, j), index l = d + T; current after catch_up(i, j).
   [[nodiscard]] std::span<const std::int32_t> pair_sums(std::size_t i, std::size_t j) const {
     return {sums_.data() + pair_index(i, j) * stride_, lag_count(max_lag_)};
@@ -316,5 +321,15 @@ class LagCovariance {
 /// 1 / sqrt(spread) in float, 0 for a flat window. One definition, so the reference
 /// and the core round identically.
 [[nodiscard]] float inverse_spread(std::int64_t spread);
+
+inline float LagCovariance::reference_inv_sd(std::size_t i, std::int64_t spread) const {
+  if (!ring_inv_sd_.empty()) {
+    // The reference window ends at t = u - T: ring slot head + T, already inverted.
+    const std::size_t ends = lag_count(max_lag_);
+    const std::size_t slot = ring_head_ + max_lag_;
+    return ring_inv_sd_[i * ends + (slot < ends ? slot : slot - ends)];
+  }
+  return inverse_spread(spread);
+}
 
 }  // namespace bodyschema::dsp
