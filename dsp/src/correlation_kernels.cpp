@@ -2,6 +2,7 @@
 
 #include <bit>
 #include <climits>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -34,46 +35,6 @@ inline float combine_lanes(const float* acc, std::size_t lags) {
 }
 
 }  // namespace
-
-std::size_t nearest_set_bit(const std::uint64_t* equal, std::size_t lags) {
-  const std::size_t centre = (lags - 1) / 2;
-  const std::size_t words = (lags + 63) / 64;
-  // Nearest at or below the centre: the highest set bit <= centre.
-  std::size_t below = lags;  // none
-  for (std::size_t k = centre / 64 + 1; k-- > 0;) {
-    std::uint64_t bits = equal[k];
-    if (k == centre / 64) {
-      const std::size_t keep = centre % 64;  // bits 0..keep
-      bits &= keep == 63 ? ~std::uint64_t{0} : (std::uint64_t{1} << (keep + 1)) - 1U;
-    }
-    if (bits != 0) {
-      below = 64 * k + 63 - static_cast<std::size_t>(__builtin_clzll(bits));
-      break;
-    }
-  }
-  if (below == centre) {
-    return centre;
-  }
-  // Nearest above: the lowest set bit > centre, no farther than the one below.
-  const std::size_t first = centre + 1;
-  for (std::size_t k = first / 64; k < words; ++k) {
-    std::uint64_t bits = equal[k];
-    if (k == first / 64) {
-      bits &= ~std::uint64_t{0} << (first % 64);
-    }
-    if (bits != 0) {
-      const std::size_t above = 64 * k + static_cast<std::size_t>(__builtin_ctzll(bits));
-      if (below == lags || above - centre < centre - below) {
-        return above;
-      }
-      return below;
-    }
-    if (below != lags && 64 * (k + 1) - centre > centre - below) {
-      break;  // everything further up is farther than `below`
-    }
-  }
-  return below == lags ? centre : below;  // no bit set cannot happen for a real maximum
-}
 
 CurvePeak curve_scalar(const CurveInput& in, float* r) {
   const std::size_t lags = in.lags;
@@ -459,6 +420,42 @@ __attribute__((target("avx2"), always_inline)) inline __m256 curve8_exact_avx2(
   return _mm256_mul_ps(_mm256_mul_ps(n, inv_i), inv_j);
 }
 
+// Bit b set when r[first + b] == peak, for b < count (count <= 8; nothing else is read).
+__attribute__((target("avx2"), always_inline)) inline unsigned hits8_avx2(
+    const float* r, std::ptrdiff_t first, std::ptrdiff_t count, __m256 peak) {
+  const __m256i m = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(count)),
+                                       _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  const __m256 v = _mm256_maskload_ps(r + first, m);
+  return static_cast<unsigned>(_mm256_movemask_ps(
+      _mm256_and_ps(_mm256_cmp_ps(v, peak, _CMP_EQ_OQ), _mm256_castsi256_ps(m))));
+}
+
+// The lag nearest the centre c = (lags - 1) / 2 whose R equals `peak`, the lower one on
+// a tie, scanned outward from the centre
+// in rings of 8 distances: c - d - 7 .. c - d below and c + d .. c + d + 7 above. A hit
+// in one ring is nearer than anything in a later ring, so the scan stops at the first.
+__attribute__((target("avx2"))) inline std::size_t nearest_equal_avx2(const float* r,
+                                                                     std::size_t lags,
+                                                                     float peak) {
+  const __m256 p = _mm256_set1_ps(peak);
+  const auto c = static_cast<std::ptrdiff_t>((lags - 1) / 2);
+  const auto n = static_cast<std::ptrdiff_t>(lags);
+  for (std::ptrdiff_t d = 0; c + d < n; d += 8) {
+    const std::ptrdiff_t lo = c - d - 7 > 0 ? c - d - 7 : 0;
+    const unsigned below = c - d < 0 ? 0U : hits8_avx2(r, lo, c - d - lo + 1, p);
+    const unsigned above = hits8_avx2(r, c + d, n - (c + d) < 8 ? n - (c + d) : 8, p);
+    if ((below | above) == 0) {
+      continue;
+    }
+    const std::ptrdiff_t below_distance =
+        below != 0 ? c - (lo + 31 - __builtin_clz(below)) : PTRDIFF_MAX;
+    const std::ptrdiff_t above_distance = above != 0 ? d + __builtin_ctz(above) : PTRDIFF_MAX;
+    return static_cast<std::size_t>(below_distance <= above_distance ? c - below_distance
+                                                                    : c + above_distance);
+  }
+  return static_cast<std::size_t>(c);  // no lag equal to the peak cannot happen
+}
+
 // AVX2 (no FMA needed): exact double products, 4 lags per double vector, 8 per float vector.
 template <bool kExact>
 __attribute__((target("avx2"))) CurvePeak curve_avx2(const CurveInput& in, float* r) {
@@ -499,29 +496,7 @@ __attribute__((target("avx2"))) CurvePeak curve_avx2(const CurveInput& in, float
     top = _mm256_blendv_ps(top, _mm256_max_ps(top, rr), mf);
     acc = _mm256_blendv_ps(acc, _mm256_add_ps(acc, rr), mf);
   }
-  const __m256 peak = _mm256_set1_ps(max8_avx2(top));
-
-  // Equality bitmap, 64 lags per word, from the same 32-byte blocks the loop stored.
-  std::uint64_t equal[(kMaxLags + 63) / 64];
-  const std::size_t full = lags / 8;
-  std::size_t b = 0;
-  for (std::size_t k = 0; 64 * k < lags; ++k) {
-    std::uint64_t word = 0;
-    for (std::size_t q = 0; q < 8 && b < full; ++q, ++b) {
-      const auto bits = static_cast<unsigned>(
-          _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(r + 8 * b), peak, _CMP_EQ_OQ)));
-      word |= static_cast<std::uint64_t>(bits) << (8 * q);
-    }
-    equal[k] = word;
-  }
-  if (full * 8 < lags) {
-    // r holds whole blocks (lag_stride); lanes past the lags are cleared.
-    const auto bits = static_cast<unsigned>(
-        _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(r + 8 * full), peak, _CMP_EQ_OQ)));
-    equal[full / 8] |= static_cast<std::uint64_t>(bits & ((1U << (lags % 8)) - 1U))
-                       << (8 * (full % 8));
-  }
-  const std::size_t best = nearest_set_bit(equal, lags);
+  const std::size_t best = nearest_equal_avx2(r, lags, max8_avx2(top));
   alignas(32) float lanes[8];
   _mm256_store_ps(lanes, acc);
   return {r[best], best, combine_lanes(lanes, lags)};
@@ -545,6 +520,42 @@ __attribute__((target(BODYSCHEMA_AVX512), always_inline)) inline __m256 curve8_e
     __m256i p, __m512d s, __m256 inv_j, __m512d w, __m512d si, __m256 inv_i) {
   const __m512d n = _mm512_fmsub_pd(w, _mm512_cvtepi32_pd(p), _mm512_mul_pd(si, s));
   return _mm256_mul_ps(_mm256_mul_ps(_mm512_cvtpd_ps(n), inv_i), inv_j);
+}
+
+// The lag nearest the centre c = (lags - 1) / 2 whose R equals `peak`, the lower one on
+// a tie. Scanned outward from the centre
+// in rings of 16 distances, c - 16k - 15 .. c - 16k below and c + 16k .. c + 16k + 15
+// above: a hit in ring k is nearer than anything in a later ring, so the scan stops at
+// the first ring with one (the peak is usually within a few rings of the centre).
+__attribute__((target(BODYSCHEMA_AVX512))) inline std::size_t nearest_equal_avx512(
+    const float* r, std::size_t lags, float peak) {
+  const __m512 p = _mm512_set1_ps(peak);
+  const auto c = static_cast<std::ptrdiff_t>((lags - 1) / 2);
+  const auto n = static_cast<std::ptrdiff_t>(lags);
+  for (std::ptrdiff_t d = 0; c + d < n; d += 16) {
+    // Below: lags [max(0, c - d - 15), c - d]; bit b is lag lo + b.
+    const std::ptrdiff_t lo = c - d - 15 > 0 ? c - d - 15 : 0;
+    const auto below_mask =
+        static_cast<__mmask16>(c - d < 0 ? 0U : (1U << (c - d - lo + 1)) - 1U);
+    const auto below = static_cast<unsigned>(_mm512_mask_cmp_ps_mask(
+        below_mask, _mm512_maskz_loadu_ps(below_mask, r + lo), p, _CMP_EQ_OQ));
+    // Above: lags [c + d, min(n, c + d + 16)); bit b is lag c + d + b.
+    const std::ptrdiff_t hi_count = n - (c + d) < 16 ? n - (c + d) : 16;
+    const auto above_mask = static_cast<__mmask16>((1U << hi_count) - 1U);
+    const auto above = static_cast<unsigned>(_mm512_mask_cmp_ps_mask(
+        above_mask, _mm512_maskz_loadu_ps(above_mask, r + c + d), p, _CMP_EQ_OQ));
+    if ((below | above) == 0) {
+      continue;
+    }
+    // Distances from the centre: below c - (lo + top bit), above the lowest bit + d.
+    const std::ptrdiff_t below_distance =
+        below != 0 ? c - (lo + 31 - __builtin_clz(below)) : PTRDIFF_MAX;
+    const std::ptrdiff_t above_distance =
+        above != 0 ? d + __builtin_ctz(above) : PTRDIFF_MAX;
+    return static_cast<std::size_t>(below_distance <= above_distance ? c - below_distance
+                                                                    : c + above_distance);
+  }
+  return static_cast<std::size_t>(c);  // no lag equal to the peak cannot happen
 }
 
 template <bool kExact>
@@ -585,26 +596,7 @@ __attribute__((target(BODYSCHEMA_AVX512))) CurvePeak curve_avx512(const CurveInp
     top = _mm256_mask_max_ps(top, m, top, rr);
     acc = _mm256_mask_add_ps(acc, m, acc, rr);
   }
-  const __m512 peak = _mm512_set1_ps(max8_avx2(top));
-
-  std::uint64_t equal[(kMaxLags + 63) / 64];
-  const std::size_t words = (lags + 63) / 64;
-  for (std::size_t k = 0; k < words; ++k) {
-    std::uint64_t word = 0;
-    for (std::size_t q = 0; q < 4; ++q) {
-      const std::size_t base = 64 * k + 16 * q;
-      if (base >= lags) {
-        break;
-      }
-      const std::size_t n = lags - base < 16 ? lags - base : 16;
-      const auto m = static_cast<__mmask16>((1U << n) - 1U);
-      const __mmask16 eq =
-          _mm512_mask_cmp_ps_mask(m, _mm512_maskz_loadu_ps(m, r + base), peak, _CMP_EQ_OQ);
-      word |= static_cast<std::uint64_t>(eq) << (16 * q);
-    }
-    equal[k] = word;
-  }
-  const std::size_t best = nearest_set_bit(equal, lags);
+  const std::size_t best = nearest_equal_avx512(r, lags, max8_avx2(top));
   alignas(32) float lanes[8];
   _mm256_store_ps(lanes, acc);
   return {r[best], best, combine_lanes(lanes, lags)};

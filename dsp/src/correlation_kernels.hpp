@@ -58,10 +58,6 @@ CurvePeak curve_scalar(const CurveInput& in, float* r);
 /// The fastest variant this processor runs (selected once, then cached).
 [[nodiscard]] CurveKernel curve_kernel();
 
-/// Index of the value equal to `peak` nearest to the centre (lags - 1) / 2, the lower
-/// index on a tie; `equal` holds one bit per lag (bit l % 64 of word l / 64).
-[[nodiscard]] std::size_t nearest_set_bit(const std::uint64_t* equal, std::size_t lags);
-
 /// Largest 2T + 1 a configuration can have, for stack bitmaps.
 inline constexpr std::size_t kMaxLags = lag_count(kMaxLag);
 

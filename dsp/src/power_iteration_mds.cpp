@@ -2,6 +2,12 @@
 
 #include <cmath>
 
+#include "lag_kernels.hpp"
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace bodyschema::dsp {
 
 namespace {
@@ -297,10 +303,61 @@ void centre_row12(float* b, const float* mean, float mean_i, float grand) {
 }
 #endif
 
+#if defined(__x86_64__)
+// y = B v from B's columns, 8 rows per vector: y[i..i+8) += column_j[i..i+8) * v[j] for
+// j = 0 .. n - 1, a rounded product then a rounded sum (no fused multiply-add), so every
+// y[i] is the same float as multiply()'s. Up to 64 rows (8 vectors) held in registers.
+__attribute__((target("avx2"))) void multiply_columns_avx2(const float* columns,
+                                                          std::size_t stride,
+                                                          const float* v, std::size_t n,
+                                                          float* y) {
+  for (std::size_t i = 0; i < n; i += 64) {
+    const std::size_t blocks = (n - i + 7) / 8 < 8 ? (n - i + 7) / 8 : 8;
+    __m256 acc[8];
+    for (auto& a : acc) a = _mm256_setzero_ps();
+    const float* column = columns + i;
+    for (std::size_t j = 0; j < n; ++j, column += stride) {
+      const __m256 x = _mm256_set1_ps(v[j]);
+#pragma GCC unroll 8
+      for (std::size_t b = 0; b < 8; ++b) {
+        if (b < blocks) {
+          acc[b] = _mm256_add_ps(acc[b], _mm256_mul_ps(_mm256_loadu_ps(column + 8 * b), x));
+        }
+      }
+    }
+    alignas(32) float out[64];
+    for (std::size_t b = 0; b < blocks; ++b) _mm256_store_ps(out + 8 * b, acc[b]);
+    const std::size_t rows = n - i < 64 ? n - i : 64;
+    for (std::size_t r = 0; r < rows; ++r) y[i + r] = out[r];
+  }
+}
+#endif
+
 }  // namespace
+
+void PowerIterationMds::copy_columns() {
+  const std::size_t stride = column_stride(n_);
+  if (columns_.empty()) return;
+  for (std::size_t j = 0; j < n_; ++j) {
+    for (std::size_t i = 0; i < stride; ++i) {
+      columns_[j * stride + i] = i < n_ ? b_[i * n_ + j] : 0.0f;
+    }
+  }
+}
+
+void PowerIterationMds::product(const float* v, float* y) const {
+#if defined(__x86_64__)
+  if (!columns_.empty() && detail::detected_isa() >= detail::Isa::avx2) {
+    multiply_columns_avx2(columns_.data(), column_stride(n_), v, n_, y);
+    return;
+  }
+#endif
+  multiply(b_.data(), v, n_, y);
+}
 
 bool PowerIterationMds::init(std::size_t sensors, std::size_t dims, Arena& arena) {
   b_ = arena.take<float>(sensors * sensors);
+  columns_ = arena.take<float>(sensors * column_stride(sensors));
   vectors_ = arena.take<float>(sensors * kMaxDims);
   positions_ = arena.take<float>(sensors * kMaxDims);
   work_ = arena.take<float>(sensors);
@@ -433,7 +490,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
   float lambda = 0.0f;
   for (int pass = 0; pass < 2; ++pass) {
     for (std::size_t it = 0; it < max_iterations; ++it) {
-      multiply(b_.data(), v, n_, y);
+      product(v, y);
       // With everyone included and no shift this would add +-0 to each y[i], which leaves
       // it as it is (multiply() sums from +0, so no y[i] is -0): skipped.
       if (!everyone || shift != 0.0f) {
@@ -460,7 +517,7 @@ std::size_t PowerIterationMds::iterate(std::size_t k, std::size_t max_iterations
         copy_vector(v, y, n_);
       }
     }
-    multiply(b_.data(), v, n_, y);
+    product(v, y);
     lambda = dot(v, y, n_);
     if (lambda >= 0.0f || shift != 0.0f) {
       break;
@@ -507,6 +564,7 @@ void PowerIterationMds::finish() {
 
 void PowerIterationMds::update(std::span<const float> distances, std::size_t iterations) {
   double_centre(distances);
+  copy_columns();
   for (std::size_t k = 0; k < dims_; ++k) {
     iterate(k, iterations, 0.0f);
   }
@@ -516,6 +574,7 @@ void PowerIterationMds::update(std::span<const float> distances, std::size_t ite
 std::size_t PowerIterationMds::solve(std::span<const float> distances,
                                      std::size_t max_iterations, float tolerance) {
   double_centre(distances);
+  copy_columns();
   return iterate_all(max_iterations, tolerance);
 }
 
@@ -524,6 +583,7 @@ std::size_t PowerIterationMds::solve_symmetric(std::span<const float> matrix,
   for (std::size_t k = 0; k < n_ * n_; ++k) {
     b_[k] = matrix[k];
   }
+  copy_columns();
   return iterate_all(max_iterations, tolerance);
 }
 

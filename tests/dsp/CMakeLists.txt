@@ -1,6 +1,8 @@
 bodyschema_test(lag_covariance_test SOURCES lag_covariance_test.cpp
   LABELS "property;dsp" LIBS bodyschema::dsp bodyschema_reference TIMEOUT 900)
 bodyschema_test(lag_kernels_test SOURCES lag_kernels_test.cpp LABELS "unit;dsp" LIBS bodyschema::dsp)
+bodyschema_test(correlation_kernels_test SOURCES correlation_kernels_test.cpp
+  LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(cross_correlation_test SOURCES cross_correlation_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(power_iteration_mds_test SOURCES power_iteration_mds_test.cpp

@@ -16,8 +16,10 @@
 // Plain loops in a fixed order, not Eigen: the host and the Cortex-M4 must produce the
 // same floats, and a vectorised library product would sum in a different order.
 //
-// Memory: (n^2 + 2 n kMaxDims + 2 n) floats. Cost: O(n^2) for B plus
-// O(n^2 k iterations) per update. Not interrupt-safe.
+// Memory: (n^2 + 2 n kMaxDims + 2 n) floats, and on x86-64 hosts a copy of B by columns
+// (n rows of n rounded up to 8: kColumnCopy), which lets the product B v run 8 rows at a
+// time with each row's sum still taken in increasing j (the same floats). Cost: O(n^2)
+// for B plus O(n^2 k iterations) per update. Not interrupt-safe.
 #pragma once
 
 #include <cstddef>
@@ -29,11 +31,23 @@
 
 namespace bodyschema::dsp {
 
+#if defined(__x86_64__)
+inline constexpr bool kColumnCopy = true;
+#else
+inline constexpr bool kColumnCopy = false;
+#endif
+
 class PowerIterationMds {
  public:
+  /// Floats per column of the column copy (n rounded up to 8; 0 without the copy).
+  [[nodiscard]] static constexpr std::size_t column_stride(std::size_t sensors) {
+    return kColumnCopy ? (sensors + 7) / 8 * 8 : 0;
+  }
+
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
     return arena_bytes<float>(sensors * sensors) + 2 * arena_bytes<float>(sensors * kMaxDims) +
-           2 * arena_bytes<float>(sensors);
+           2 * arena_bytes<float>(sensors) +
+           arena_bytes<float>(sensors * column_stride(sensors));
   }
 
   bool init(std::size_t sensors, std::size_t dims, Arena& arena);
@@ -47,7 +61,10 @@ class PowerIterationMds {
   /// order: deflation uses the vectors before k), finish_update() publishes the new
   /// positions. The result is identical to update(); positions() keep the previous
   /// solution until finish_update().
-  void begin_update(std::span<const float> distances) { double_centre(distances); }
+  void begin_update(std::span<const float> distances) {
+    double_centre(distances);
+    copy_columns();
+  }
 
   /// Sensors to map: bit i set = sensor i is included (default all). Excluded sensors
   /// (faulty ones) get position 0 and do not affect the others: B is double-centred over
@@ -89,8 +106,13 @@ class PowerIterationMds {
   std::size_t iterate(std::size_t k, std::size_t max_iterations, float tolerance);
   std::size_t iterate_all(std::size_t max_iterations, float tolerance);
   void finish();
+  /// y = B v, each y[i] summed from +0 in increasing j.
+  void product(const float* v, float* y) const;
+  /// Fills columns_ from b_ (after every change of B).
+  void copy_columns();
 
   std::span<float> b_{};
+  std::span<float> columns_{};    // kColumnCopy: column j of B at [j stride, j stride + n)
   std::span<float> vectors_{};    // dims x n, vector k at [k n, (k+1) n)
   std::span<float> positions_{};  // n x dims
   std::span<float> work_{};       // n
