@@ -78,6 +78,13 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   reference_head_ = 0;
   ring_head_ = 0;
   shifted_ready_ = false;
+  reference_inv_ = {};
+  if (kReferenceRing || config.window_cache) {
+    reference_ring_ = arena.take<std::uint32_t>(2 * config.every * config.sensors);
+  }
+  if (kReferenceRing) {
+    reference_inv_ = arena.take<float>(config.sensors);
+  }
   if (config.window_cache) {
     const std::size_t ends = lag_count(config.max_lag);
     ring_sums_ = arena.take<std::int32_t>(config.sensors * ends);
@@ -85,7 +92,6 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
     newest_sum_ = arena.take<std::int32_t>(config.sensors);
     newest_sq_sum_ = arena.take<std::int32_t>(config.sensors);
     ring_flat_ = arena.take<std::uint32_t>(config.sensors);
-    reference_ring_ = arena.take<std::uint32_t>(2 * config.every * config.sensors);
     const std::size_t rows = config.every * shifted_stride(config.max_lag);
     const std::span<std::uint32_t> shifted = arena.take<std::uint32_t>(rows + 16);
     if (!shifted.empty()) {
@@ -134,6 +140,16 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
     reference_sum_[k] += in - out;
     reference_sq_sum_[k] += in * in - out * out;
   }
+  if (!reference_inv_.empty()) {
+    // Every sensor's 1 / sqrt(w sum x^2 - (sum x)^2) at once (the same float as
+    // inverse_spread: the spread is exact in double), instead of once per pair.
+    const auto wd = static_cast<double>(window_);
+    for (std::size_t k = 0; k < history_.sensors(); ++k) {
+      const auto sum = static_cast<double>(reference_sum_[k]);
+      reference_inv_[k] =
+          inverse_spread_of(wd * static_cast<double>(reference_sq_sum_[k]) - sum * sum);
+    }
+  }
   if (!ring_sums_.empty()) {
     // The window ending at the newest sample enters the ring: one square root per
     // sensor and sample, instead of 2T + 1 per partner and evaluation.
@@ -153,6 +169,9 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
       slot = inv;
       ring_sums_[k * ends + ring_head_] = newest_sum_[k];
     }
+  }
+  if (!reference_ring_.empty()) {
+    // Each sensor's catch-up word for the new reference instant, once per sample.
     reference_head_ = (reference_head_ == 0 ? every_ : reference_head_) - 1;
     for (std::size_t k = 0; k < history_.sensors(); ++k) {
       const std::uint32_t word = detail::pack16(history_.at(k, t), -history_.at(k, t - w));

@@ -344,11 +344,7 @@ __attribute__((target(BODYSCHEMA_AVX512))) void lag_group_avx512(std::int32_t* c
         if (mask[g] == 0xFFFFU) {
           _mm512_storeu_si512(sums[p] + l + 16 * g, acc[p][g]);
         } else {
-          if (mask[g] == 0xFFFFU) {
-        _mm512_storeu_si512(sums[p] + l + 16 * g, acc[p][g]);
-      } else {
-        _mm512_mask_storeu_epi32(sums[p] + l + 16 * g, mask[g], acc[p][g]);
-      }
+          _mm512_mask_storeu_epi32(sums[p] + l + 16 * g, mask[g], acc[p][g]);
         }
       }
     }

@@ -338,9 +338,16 @@ __attribute__((target("avx2"))) void multiply_columns_avx2(const float* columns,
 void PowerIterationMds::copy_columns() {
   const std::size_t stride = column_stride(n_);
   if (columns_.empty()) return;
-  for (std::size_t j = 0; j < n_; ++j) {
-    for (std::size_t i = 0; i < stride; ++i) {
-      columns_[j * stride + i] = i < n_ ? b_[i * n_ + j] : 0.0f;
+  // In 8 x 8 tiles, so that both sides stay in a few cache lines; rows past n are 0.
+  for (std::size_t jb = 0; jb < n_; jb += 8) {
+    const std::size_t j_end = jb + 8 < n_ ? jb + 8 : n_;
+    for (std::size_t ib = 0; ib < stride; ib += 8) {
+      for (std::size_t j = jb; j < j_end; ++j) {
+        float* column = columns_.data() + j * stride;
+        for (std::size_t i = ib; i < ib + 8; ++i) {
+          column[i] = i < n_ ? b_[i * n_ + j] : 0.0f;
+        }
+      }
     }
   }
 }

@@ -82,6 +82,15 @@ inline constexpr bool kSlidePackedPartner = false;
 inline constexpr bool kSlidePackedPartner = true;
 #endif
 
+/// On x86-64 push() packs every sensor's catch-up words once per sample into a ring
+/// (2 K words per sensor) instead of once per pair and catch-up, as the window cache
+/// does everywhere; the Cortex-M4 packs them per pair (in assembly) and saves the RAM.
+#if defined(__x86_64__)
+inline constexpr bool kReferenceRing = true;
+#else
+inline constexpr bool kReferenceRing = false;
+#endif
+
 /// The Cortex-M4F window statistics read the partner's packed words only; elsewhere they
 /// read a newest-first copy of its raw samples, kept for that (w + 2T + K samples).
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
@@ -165,8 +174,13 @@ class LagCovariance {
     return arena_bytes<std::int32_t>(c.sensors * ends) +      // ring: window sums
            arena_bytes<float>(c.sensors * ends) +             // ring: inverse spreads
            3 * arena_bytes<std::int32_t>(c.sensors) +         // newest-window sums, flat count
-           arena_bytes<std::uint32_t>(2 * c.every * c.sensors) +  // packed reference samples
+           (kReferenceRing ? 0 : reference_ring_bytes(c)) +   // packed reference samples
            arena_bytes<std::uint32_t>(c.every * shifted_stride(c.max_lag) + 16);  // rows
+  }
+
+  /// Bytes of the ring of packed reference samples (kReferenceRing or the window cache).
+  [[nodiscard]] static constexpr std::size_t reference_ring_bytes(const LagCovarianceConfig& c) {
+    return arena_bytes<std::uint32_t>(2 * c.every * c.sensors);
   }
 
   /// Words per shifted partner row: 2T + 1 rounded up to 16.
@@ -199,7 +213,9 @@ class LagCovariance {
     const std::size_t pairs = pair_count(c.sensors);
     const std::size_t stride = lag_stride(c.max_lag);
     const std::size_t depth = history_length(c.window, c.max_lag, c.every);
-    return cache_bytes(c) + SampleHistory::required_bytes(c.sensors, depth) +
+    return cache_bytes(c) +
+           (kReferenceRing ? reference_ring_bytes(c) + arena_bytes<float>(c.sensors) : 0) +
+           SampleHistory::required_bytes(c.sensors, depth) +
            arena_bytes<std::int32_t>(pairs * stride) +              // lag sums
            arena_bytes<std::int64_t>(pairs) +                       // per-pair reference time
            2 * arena_bytes<std::int32_t>(c.sensors) +               // reference-window sums
@@ -277,6 +293,7 @@ class LagCovariance {
   std::span<std::int64_t> synced_{};
   std::span<std::int32_t> reference_sum_{};     // per sensor: sum x over the window ending at t
   std::span<std::int32_t> reference_sq_sum_{};  // per sensor: sum x^2, same window
+  std::span<float> reference_inv_{};  // kReferenceRing: per sensor, 1 / sqrt(its spread)
   std::span<std::int16_t> partner_raw_{};
   std::span<std::uint32_t> partner_packed_{};
   std::span<std::int32_t> partner_sums_{};
@@ -323,6 +340,9 @@ class LagCovariance {
 [[nodiscard]] float inverse_spread(std::int64_t spread);
 
 inline float LagCovariance::reference_inv_sd(std::size_t i, std::int64_t spread) const {
+  if (!reference_inv_.empty()) {
+    return reference_inv_[i];  // push() inverted every sensor's spread, a vector at a time
+  }
   if (!ring_inv_sd_.empty()) {
     // The reference window ends at t = u - T: ring slot head + T, already inverted.
     const std::size_t ends = lag_count(max_lag_);
