@@ -69,7 +69,9 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   partner_ready_ = false;
   reference_packed_ = arena.take<std::uint32_t>(kCatchUpGroup * config.every);
   ring_sums_ = {};
+  ring_exact_ = {};
   ring_inv_sd_ = {};
+  newest_inv_ = {};
   newest_sum_ = {};
   newest_sq_sum_ = {};
   shifted_ = {};
@@ -87,8 +89,10 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   }
   if (config.window_cache) {
     const std::size_t ends = lag_count(config.max_lag);
-    ring_sums_ = arena.take<std::int32_t>(config.sensors * ends);
-    ring_inv_sd_ = arena.take<float>(config.sensors * ends);
+    ring_sums_ = arena.take<std::int32_t>(2 * config.sensors * ends);
+    ring_exact_ = arena.take<ExactSum>(kExactSums ? 2 * config.sensors * ends : 0);
+    ring_inv_sd_ = arena.take<float>(2 * config.sensors * ends);
+    newest_inv_ = arena.take<float>(config.sensors);
     newest_sum_ = arena.take<std::int32_t>(config.sensors);
     newest_sq_sum_ = arena.take<std::int32_t>(config.sensors);
     ring_flat_ = arena.take<std::uint32_t>(config.sensors);
@@ -123,7 +127,6 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   if (!kPartnerRaw && !window_kernels.stats_from_packed) {
     return false;  // no raw copy to read (cannot happen: kPartnerRaw follows the kernels)
   }
-  copy_ = window_kernels.copy;
   partner_ = PartnerWindow{};
   return true;
 }
@@ -152,22 +155,34 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
   }
   if (!ring_sums_.empty()) {
     // The window ending at the newest sample enters the ring: one square root per
-    // sensor and sample, instead of 2T + 1 per partner and evaluation.
+    // sensor and sample, instead of 2T + 1 per partner and evaluation. Each slot is
+    // written twice (s and s + 2T + 1), so the 2T + 1 windows from the head on are one
+    // contiguous run that prepare_partner() hands out without copying.
     const std::size_t ends = lag_count(max_lag_);
     ring_head_ = (ring_head_ == 0 ? ends : ring_head_) - 1;
     const std::int64_t u = history_.newest();
-    for (std::size_t k = 0; k < history_.sensors(); ++k) {
+    const std::size_t n = history_.sensors();
+    for (std::size_t k = 0; k < n; ++k) {
       const std::int32_t in = history_.at(k, u);
       const std::int32_t out = history_.at(k, u - w);
       newest_sum_[k] += in - out;
       newest_sq_sum_[k] += in * in - out * out;
-      const std::int64_t spread =
-          w * newest_sq_sum_[k] - std::int64_t{newest_sum_[k]} * newest_sum_[k];
-      const float inv = inverse_spread(spread);
-      float& slot = ring_inv_sd_[k * ends + ring_head_];  // holds the window leaving the range
-      ring_flat_[k] += (inv == 0.0f ? 1U : 0U) - (slot == 0.0f ? 1U : 0U);
-      slot = inv;
-      ring_sums_[k * ends + ring_head_] = newest_sum_[k];
+    }
+    // The inverse spreads in a loop of their own, which vectorises (as the reference's).
+    for (std::size_t k = 0; k < n; ++k) {
+      newest_inv_[k] = inverse_spread(w * newest_sq_sum_[k] -
+                                      std::int64_t{newest_sum_[k]} * newest_sum_[k]);
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t slot = 2 * ends * k + ring_head_;
+      const float inv = newest_inv_[k];
+      // The slot holds the window leaving the range.
+      ring_flat_[k] += (inv == 0.0f ? 1U : 0U) - (ring_inv_sd_[slot] == 0.0f ? 1U : 0U);
+      ring_inv_sd_[slot] = ring_inv_sd_[slot + ends] = inv;
+      ring_sums_[slot] = ring_sums_[slot + ends] = newest_sum_[k];
+      if (!ring_exact_.empty()) {
+        ring_exact_[slot] = ring_exact_[slot + ends] = static_cast<ExactSum>(newest_sum_[k]);
+      }
     }
   }
   if (!reference_ring_.empty()) {
@@ -252,14 +267,8 @@ const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_sta
       exact[0] = static_cast<ExactSum>(s);
     }
   } else if (with_statistics && !ring_sums_.empty()) {
-    // Ring slot (head + l) mod (2T + 1) holds the window ending at u - l.
-    const std::int32_t* sums = ring_sums_.data() + j * lags;
-    const float* inv = ring_inv_sd_.data() + j * lags;
-    const std::size_t first = lags - ring_head_;
-    copy_(partner_sums_.data() + o, exact, partner_inv_sd_.data() + o, sums + ring_head_,
-          inv + ring_head_, first);
-    copy_(partner_sums_.data() + o + first, exact == nullptr ? nullptr : exact + first,
-          partner_inv_sd_.data() + o + first, sums, inv, ring_head_);
+    // Ring slots head + l, l in [0, 2T], hold the windows ending at u - l: the partner's
+    // statistics are read there in place (see the end of this function).
     flat = ring_flat_[j];
   } else if (with_statistics) {
     // The window ending at u - l covers raw[l .. l + w - 1].
@@ -282,6 +291,14 @@ const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_sta
     partner_.padded = with_statistics;
   }
   partner_.packed = {packed, packed_len};
+  if (with_statistics && !ring_sums_.empty()) {
+    const std::size_t first = 2 * lags * j + ring_head_;
+    partner_.sums = ring_sums_.subspan(first, lags);
+    partner_.exact_sums = ring_exact_.subspan(kExactSums ? first : 0, kExactSums ? lags : 0);
+    partner_.inv_sd = ring_inv_sd_.subspan(first, lags);
+    partner_.padded = false;  // nothing past 2T + 1 is neutral there
+    return partner_;
+  }
   partner_.sums = partner_sums_.subspan(o, lags);
   partner_.exact_sums = partner_exact_sums_.subspan(kExactSums ? o : 0, kExactSums ? lags : 0);
   partner_.inv_sd = partner_inv_sd_.subspan(o, lags);

@@ -64,19 +64,6 @@ std::size_t stats_scalar(std::int32_t* sums, ExactSum* exact, float* inv,
   return flat;
 }
 
-void copy_scalar(std::int32_t* sums, ExactSum* exact, float* inv, const std::int32_t* from_sums,
-                 const float* from_inv, std::size_t count) {
-  for (std::size_t l = 0; l < count; ++l) {
-    sums[l] = from_sums[l];
-    inv[l] = from_inv[l];
-  }
-  if (exact != nullptr) {
-    for (std::size_t l = 0; l < count; ++l) {
-      exact[l] = static_cast<ExactSum>(from_sums[l]);
-    }
-  }
-}
-
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
 // Cortex-M4F.
 //
@@ -283,23 +270,6 @@ std::size_t stats_armv7em(std::int32_t* sums, ExactSum* /*exact*/, float* inv,
 #if defined(__x86_64__)
 static_assert(std::is_same_v<ExactSum, double>, "the x86 kernels take the exact sums in double");
 
-__attribute__((target("avx2"))) void copy_avx2(std::int32_t* sums, ExactSum* exact, float* inv,
-                                               const std::int32_t* from_sums,
-                                               const float* from_inv, std::size_t count) {
-  std::size_t l = 0;
-  for (; l + 8 <= count; l += 8) {
-    const __m256i s = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from_sums + l));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(sums + l), s);
-    _mm256_storeu_ps(inv + l, _mm256_loadu_ps(from_inv + l));
-    if (exact != nullptr) {
-      _mm256_storeu_pd(exact + l, _mm256_cvtepi32_pd(_mm256_castsi256_si128(s)));
-      _mm256_storeu_pd(exact + l + 4, _mm256_cvtepi32_pd(_mm256_extracti128_si256(s, 1)));
-    }
-  }
-  copy_scalar(sums + l, exact == nullptr ? nullptr : exact + l, inv + l, from_sums + l,
-              from_inv + l, count - l);
-}
-
 __attribute__((target("avx2"))) void pack_avx2(std::uint32_t* packed, const std::int16_t* low,
                                                const std::int16_t* high, std::size_t count) {
   std::size_t m = 0;
@@ -436,22 +406,6 @@ __attribute__((target(BODYSCHEMA_AVX512), always_inline)) inline __m512i scan16_
   return _mm512_add_epi32(v, _mm512_alignr_epi32(v, zero, 8));
 }
 
-__attribute__((target(BODYSCHEMA_AVX512))) void copy_avx512(std::int32_t* sums, ExactSum* exact,
-                                                            float* inv,
-                                                            const std::int32_t* from_sums,
-                                                            const float* from_inv,
-                                                            std::size_t count) {
-  for (std::size_t l = 0; l < count; l += 8) {
-    const auto m = static_cast<__mmask8>(count - l < 8 ? (1U << (count - l)) - 1U : 0xFFU);
-    const __m256i s = _mm256_maskz_loadu_epi32(m, from_sums + l);
-    _mm256_mask_storeu_epi32(sums + l, m, s);
-    _mm256_mask_storeu_ps(inv + l, m, _mm256_maskz_loadu_ps(m, from_inv + l));
-    if (exact != nullptr) {
-      _mm512_mask_storeu_pd(exact + l, m, _mm512_cvtepi32_pd(s));
-    }
-  }
-}
-
 __attribute__((target(BODYSCHEMA_AVX512), always_inline)) inline __m256 spread8_avx512(
     __m256i s, __m256i q, __m512d w, double* exact) {
   const __m512d sd = _mm512_cvtepi32_pd(s);
@@ -523,19 +477,19 @@ WindowKernels window_kernels_for(Isa isa) {
   switch (isa) {
     case Isa::scalar:
     case Isa::sse2:
-      return {pack_scalar, pack_reference_scalar, stats_scalar, copy_scalar};
+      return {pack_scalar, pack_reference_scalar, stats_scalar};
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
     case Isa::armv7em:
-      return {pack_armv7em, pack_reference_armv7em, stats_armv7em, copy_scalar, true};
+      return {pack_armv7em, pack_reference_armv7em, stats_armv7em, true};
 #endif
 #if defined(__x86_64__)
     case Isa::avx2:
       return detected_isa() >= Isa::avx2
-                 ? WindowKernels{pack_avx2, pack_reference_scalar, stats_avx2, copy_avx2}
+                 ? WindowKernels{pack_avx2, pack_reference_scalar, stats_avx2}
                  : WindowKernels{};
     case Isa::avx512:
       return detected_isa() >= Isa::avx512
-                 ? WindowKernels{pack_avx512, pack_reference_scalar, stats_avx512, copy_avx512}
+                 ? WindowKernels{pack_avx512, pack_reference_scalar, stats_avx512}
                  : WindowKernels{};
 #endif
     default:

@@ -34,18 +34,11 @@ using StatsKernel = std::size_t (*)(std::int32_t* sums, ExactSum* exact, float* 
                                     std::int32_t* sq_sum0, const std::int16_t* x,
                                     const std::uint32_t* packed, std::size_t lags,
                                     std::size_t window);
-/// Copies `count` cached window statistics (and the ExactSum form of the sums, when
-/// exact is not nullptr).
-using CopyKernel = void (*)(std::int32_t* sums, ExactSum* exact, float* inv,
-                            const std::int32_t* from_sums, const float* from_inv,
-                            std::size_t count);
-
 struct WindowKernels {
   PackKernel pack = nullptr;
   /// packed[m] = pack16(lo[m], -hi[m]): the reference words of a catch-up.
   PackKernel pack_reference = nullptr;
   StatsKernel stats = nullptr;
-  CopyKernel copy = nullptr;
   /// stats reads only `packed` (its raw samples argument may be nullptr).
   bool stats_from_packed = false;
 };

@@ -21,6 +21,7 @@ struct Case {
   std::uint8_t bits;
   std::size_t samples;
   std::size_t check_every;  // compare every this many steps (1 = every step)
+  bool window_cache = false;  // EstimatorConfig::window_cache (must not change a bit)
 };
 
 class Harness {
@@ -42,6 +43,7 @@ class Harness {
     cfg.max_lag = c.max_lag;
     cfg.every = c.every;
     cfg.adc_bits = c.bits;
+    cfg.window_cache = c.window_cache;
     return cfg;
   }
 
@@ -141,12 +143,16 @@ INSTANTIATE_TEST_SUITE_P(
         // The paper's configurations (Tables 1 and 2).
         Case{12, 60, 90, 10, 12, 4'000, 3},
         Case{12, 80, 200, 10, 12, 3'000, 37},
-        Case{20, 80, 120, 10, 12, 2'000, 97}),
+        Case{20, 80, 120, 10, 12, 2'000, 97},
+        // The window cache (partner statistics read from per-sensor rings, shifted rows).
+        Case{3, 8, 4, 3, 12, 200'000, 1, true},
+        Case{5, 30, 10, 16, 10, 50'000, 1, true},
+        Case{12, 60, 90, 10, 12, 4'000, 3, true}),
     [](const ::testing::TestParamInfo<Case>& info) {
       const Case& c = info.param;
       return "n" + std::to_string(c.sensors) + "_w" + std::to_string(c.window) + "_T" +
              std::to_string(c.max_lag) + "_K" + std::to_string(c.every) + "_b" +
-             std::to_string(c.bits);
+             std::to_string(c.bits) + (c.window_cache ? "_cache" : "");
     });
 
 TEST(LagCovariance, LazyScheduleMatchesEveryStepSync) {

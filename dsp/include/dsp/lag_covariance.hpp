@@ -24,17 +24,20 @@
 //
 // Window cache (LagCovarianceConfig::window_cache, off by default). push() also appends,
 // for every sensor, the sums and 1 / sqrt(spread) of the window ending at the newest
-// sample to a ring of the last 2T + 1 (one square root per sensor and sample);
-// prepare_partner() then copies them instead of recomputing 2T + 1 windows and square
-// roots. On AVX-512 hosts, a partner used by four or more pairs of a slice also gets K
+// sample to a ring of the last 2T + 1 (one square root per sensor and sample, each slot
+// stored twice so the last 2T + 1 are always contiguous); prepare_partner() then points
+// the partner window there instead of recomputing 2T + 1 windows and square roots. On AVX-512 hosts, a partner used by four or more pairs of a slice also gets K
 // copies of its samples shifted by 0 .. K - 1 words, so the kernel loads them aligned;
 // and push() packs each sensor's catch-up words once instead of once per pair.
 // Results are identical with and without it.
 //
 // Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
 // (w + 2T + K) 2 (not on the Cortex-M4F: kPartnerRaw) + (2T + K + 4) 4 + (Ls + 4) 16,
-// with P = n(n-1)/2 pairs and Ls = 2T+1 rounded up to 8 (the 4 extra slots let a partner slide; kPartnerSlack); the window cache adds cache_bytes() = n (2T + 1) 8 + n 2K 4 + K (2T + 16) 4 (about:
-// 26 KB at n 12, w 60, T 90, K 10).
+// with P = n(n-1)/2 pairs and Ls = 2T+1 rounded up to 8 (the 4 extra slots let a partner
+// slide; kPartnerSlack); on x86-64 hosts also the reference ring, n 2K 4 + n 4
+// (kReferenceRing). The window cache adds cache_bytes(): on x86-64 n 2 (2T + 1) 16 (sums,
+// exact sums, inverse spreads, each slot twice) + K (2T + 16) 4 for the shifted rows
+// (77,504 B at n 12, w 60, T 90, K 10; 379,456 B at n 64).
 // required_bytes() is exact.
 // Cost: push O(n) (plus n square roots with the cache); prepare_partner O(w + 2T + K)
 // (2T + 1 square roots without the cache); catch_up O((2T+1) K). Not interrupt-safe;
@@ -122,8 +125,6 @@ using PackKernel = void (*)(std::uint32_t*, const std::int16_t*, const std::int1
 using StatsKernel = std::size_t (*)(std::int32_t*, ExactSum*, float*, std::int32_t*,
                                     const std::int16_t*, const std::uint32_t*, std::size_t,
                                     std::size_t);
-using CopyKernel = void (*)(std::int32_t*, ExactSum*, float*, const std::int32_t*, const float*,
-                            std::size_t);
 }  // namespace detail
 
 /// Exact sums of one sensor's window ending at the reference instant.
@@ -171,8 +172,10 @@ class LagCovariance {
       return 0;
     }
     const std::size_t ends = lag_count(c.max_lag);
-    return arena_bytes<std::int32_t>(c.sensors * ends) +      // ring: window sums
-           arena_bytes<float>(c.sensors * ends) +             // ring: inverse spreads
+    return arena_bytes<std::int32_t>(2 * c.sensors * ends) +  // ring: window sums (twice)
+           arena_bytes<ExactSum>(kExactSums ? 2 * c.sensors * ends : 0) +  // the same, exact
+           arena_bytes<float>(2 * c.sensors * ends) +         // ring: inverse spreads
+           arena_bytes<float>(c.sensors) +                    // newest inverse spreads
            3 * arena_bytes<std::int32_t>(c.sensors) +         // newest-window sums, flat count
            (kReferenceRing ? 0 : reference_ring_bytes(c)) +   // packed reference samples
            arena_bytes<std::uint32_t>(c.every * shifted_stride(c.max_lag) + 16);  // rows
@@ -309,8 +312,10 @@ class LagCovariance {
   // Window cache (config.window_cache): per sensor, the statistics of the windows ending
   // at u - l for l in [0, 2T], newest first from ring_head_; and K copies of the
   // partner's packed samples shifted by 0 .. K-1 words, so the kernel loads aligned.
-  std::span<std::int32_t> ring_sums_{};
+  std::span<std::int32_t> ring_sums_{};  // per sensor 2 (2T + 1): each slot twice
+  std::span<ExactSum> ring_exact_{};     // the same as ExactSum (kExactSums)
   std::span<float> ring_inv_sd_{};
+  std::span<float> newest_inv_{};        // per sensor, this sample's (scratch)
   std::span<std::int32_t> newest_sum_{};
   std::span<std::int32_t> newest_sq_sum_{};
   std::span<std::uint32_t> ring_flat_{};  // per sensor: flat windows among the 2T + 1
@@ -328,7 +333,6 @@ class LagCovariance {
   detail::PackKernel pack_ = nullptr;
   detail::PackKernel pack_reference_ = nullptr;  // (lo, -hi): the catch-up's reference words
   detail::StatsKernel stats_ = nullptr;
-  detail::CopyKernel copy_ = nullptr;
   std::size_t window_ = 0;
   std::size_t max_lag_ = 0;
   std::size_t every_ = 0;
@@ -345,9 +349,7 @@ inline float LagCovariance::reference_inv_sd(std::size_t i, std::int64_t spread)
   }
   if (!ring_inv_sd_.empty()) {
     // The reference window ends at t = u - T: ring slot head + T, already inverted.
-    const std::size_t ends = lag_count(max_lag_);
-    const std::size_t slot = ring_head_ + max_lag_;
-    return ring_inv_sd_[i * ends + (slot < ends ? slot : slot - ends)];
+    return ring_inv_sd_[2 * lag_count(max_lag_) * i + ring_head_ + max_lag_];
   }
   return inverse_spread(spread);
 }
