@@ -258,6 +258,122 @@ struct ArmCurveState {
   st.top16 = top;
   return static_cast<std::size_t>(tops - block_end);
 }
+
+// The exact pass for one key of a listed block (register RK, lag K of the block ending
+// at r2): most are below the best so far (r12), one compare and branch; a larger one is
+// taken at label 2K, an equal one (a tie) leaves the decision to C++.
+#define BODYSCHEMA_CURVE_KEY(RK, K) \
+  "cmp " RK ", r12\n\t"             \
+  "bge 2" K "f\n\t"                 \
+  "3" K ":\n\t"
+#define BODYSCHEMA_CURVE_TAKE(RK, K, OFFSET) \
+  "2" K ":\n\t"                              \
+  "beq 8f\n\t"                               \
+  "mov r12, " RK "\n\t"                      \
+  "sub r3, r2, #" OFFSET "\n\t"              \
+  "b 3" K "b\n\t"
+
+constexpr std::size_t kArmListBlocks = 64;  // curve_armv7em: blocks of one pass (T <= 255)
+constexpr std::size_t kArmNoLag = ~std::size_t{0};
+
+struct ArmCurvePass {
+  std::size_t lag;      // the peak's l, or kArmNoLag: C++ decides it from r (see below)
+  std::int32_t top16;   // with kArmNoLag: <= 0 the largest top half, > 0 a tie
+  std::uint32_t peak;   // R at the peak, as bits (with a lag)
+  float mean;
+};
+
+// A padded curve of at most kArmListBlocks blocks in one asm block, with no C++ between
+// the block loop, the mean and the peak (the driver's entry, the call with ten
+// arguments, the lanes' store and reload and the exact pass in C++ cost ~230
+// instructions a pair; this is ~60): the block loop above over all blocks, the lanes
+// starting at +0; the eq. 8 mean from the lanes in s16-s23, in combine_lanes' order,
+// divided by 2T + 1 (s25); then the exact peak among the listed blocks (the list holds
+// at most every block: kArmListBlocks entries on the stack). With M the largest top half
+// (> 0: R > 0 there), every lag of R's maximum has a key (R's bits as int32) of at least
+// M 2^16, so the best starts just below that; keys order like the values, and the
+// first, largest key is the peak unless another lag has the same key: then (and when
+// M <= 0: every R <= +0) the lag is left to C++, which applies the tie rule.
+// Padded: R = -0 past the lags (key INT32_MIN), never taken.
+[[gnu::always_inline]] inline ArmCurvePass curve_pass_armv7em(const CurveInput& in, float* r) {
+  const std::size_t blocks = (in.lags + 7) / 8;
+  float* listed[kArmListBlocks];
+  register const std::int32_t* p __asm__("r0") = in.sums;
+  register const std::int32_t* sj __asm__("r1") = in.partner_sums;
+  register const float* inv_j __asm__("r2") = in.partner_inv;
+  register std::uintptr_t r_lag __asm__("r3") = reinterpret_cast<std::uintptr_t>(r);
+  register const std::int32_t* p_end __asm__("r4") = in.sums + 8 * blocks;
+  register std::int32_t w_top __asm__("r5") = in.window * 256;
+  register std::int32_t ns __asm__("r6") = in.reference_sum * -256;
+  register std::uint32_t top __asm__("r12");
+  register float** list __asm__("lr") = listed;
+  register float inv_i __asm__("s24") = in.reference_inv * 0x1p24f;
+  register float lags_f __asm__("s25") = static_cast<float>(in.lags);
+  register float mean __asm__("s16");
+  __asm__ volatile(
+      "vmov s28, r3\n\t"  // r, for the peak's lag
+      "vmov s29, lr\n\t"  // the start of the list
+      "mov r12, #0x80008000\n\t"  // the largest top half so far: none
+      "mov r8, #0\n\t"  // the lanes start at +0
+      "vmov s16, s17, r8, r8\n\t"
+      "vmov s18, s19, r8, r8\n\t"
+      "vmov s20, s21, r8, r8\n\t"
+      "vmov s22, s23, r8, r8\n\t"
+      "sub r7, r4, r0\n\t"
+      "tst r7, #32\n\t"  // an odd number of blocks enters at the second
+      "bne 3f\n\t"
+      "1:\n\t" BODYSCHEMA_CURVE_BLOCK
+      "3:\n\t" BODYSCHEMA_CURVE_BLOCK
+      "cmp r0, r4\n\t"
+      "bne 1b\n\t"
+      // Eq. 8: ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7)), over 2T + 1.
+      "vadd.f32 s16, s16, s17\n\t"
+      "vadd.f32 s18, s18, s19\n\t"
+      "vadd.f32 s20, s20, s21\n\t"
+      "vadd.f32 s22, s22, s23\n\t"
+      "vadd.f32 s16, s16, s18\n\t"
+      "vadd.f32 s20, s20, s22\n\t"
+      "vadd.f32 s16, s16, s20\n\t"
+      "vdiv.f32 s16, s16, s25\n\t"
+      // The peak: M = the largest top half; not positive, C++ decides.
+      "asr r5, r12, #16\n\t"
+      "cmp r5, #0\n\t"
+      "ble 9f\n\t"
+      "lsl r12, r5, #16\n\t"
+      "sub r12, r12, #1\n\t"  // the best key so far: just below M 2^16
+      "vmov r0, s29\n\t"
+      "6:\n\t"  // each listed block: its 8 keys in r4-r11
+      "ldr r2, [r0], #4\n\t"
+      "ldmdb r2, {r4-r11}\n\t"
+      BODYSCHEMA_CURVE_KEY("r4", "0") BODYSCHEMA_CURVE_KEY("r5", "1")
+      BODYSCHEMA_CURVE_KEY("r6", "2") BODYSCHEMA_CURVE_KEY("r7", "3")
+      BODYSCHEMA_CURVE_KEY("r8", "4") BODYSCHEMA_CURVE_KEY("r9", "5")
+      BODYSCHEMA_CURVE_KEY("r10", "6") BODYSCHEMA_CURVE_KEY("r11", "7")
+      "cmp r0, lr\n\t"
+      "bne 6b\n\t"
+      "vmov r2, s28\n\t"  // the lag: (&r[l] - r) / 4
+      "sub r3, r3, r2\n\t"
+      "lsr r3, r3, #2\n\t"
+      "b 10f\n\t"
+      BODYSCHEMA_CURVE_TAKE("r4", "0", "32") BODYSCHEMA_CURVE_TAKE("r5", "1", "28")
+      BODYSCHEMA_CURVE_TAKE("r6", "2", "24") BODYSCHEMA_CURVE_TAKE("r7", "3", "20")
+      BODYSCHEMA_CURVE_TAKE("r8", "4", "16") BODYSCHEMA_CURVE_TAKE("r9", "5", "12")
+      BODYSCHEMA_CURVE_TAKE("r10", "6", "8") BODYSCHEMA_CURVE_TAKE("r11", "7", "4")
+      "8:\n\t"
+      "mov r5, #1\n\t"  // a tie (M > 0)
+      "9:\n\t"
+      "mvn r3, #0\n\t"  // kArmNoLag
+      "10:\n\t"
+      : "+r"(p), "+r"(sj), "+r"(inv_j), "+r"(r_lag), "+r"(p_end), "+r"(w_top), "=r"(top),
+        "+r"(list), "=t"(mean)
+      : "r"(ns), "t"(inv_i), "t"(lags_f)
+      : "r7", "r8", "r9", "r10", "r11", "s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8",
+        "s9", "s10", "s11", "s12", "s13", "s14", "s15", "s17", "s18", "s19", "s20", "s21",
+        "s22", "s23", "s26", "s27", "s28", "s29", "cc", "memory");
+  return {static_cast<std::size_t>(r_lag), w_top, top, mean};
+}
+#undef BODYSCHEMA_CURVE_TAKE
+#undef BODYSCHEMA_CURVE_KEY
 #undef BODYSCHEMA_CURVE_BLOCK
 #undef BODYSCHEMA_CURVE_PAIR
 #undef BODYSCHEMA_CURVE_LAG
@@ -281,7 +397,63 @@ using AliasedKey [[gnu::may_alias]] = std::int32_t;
 
 constexpr std::size_t kArmChunkBlocks = 32;  // block maxima kept on the stack at a time
 
-CurvePeak curve_armv7em(const CurveInput& in, float* r) {
+// Every R is negative (or -0): the largest is the smallest magnitude, i.e. the smallest
+// bit pattern as unsigned, and equal values have equal patterns. Per block of 8 lags the
+// least top half (two lags per USUB16 + SEL); a block whose least top half is at most the
+// least so far is compared exactly (the least pattern, nearest the centre, the lower lag
+// first), and a smaller top half drops what was compared before.
+std::size_t all_negative_peak(const float* r, std::size_t lags) {
+  const std::size_t centre = (lags - 1) / 2;
+  const auto distance = [centre](std::size_t l) { return l > centre ? l - centre : centre - l; };
+  const auto bits = [r](std::size_t at) { return std::bit_cast<std::uint32_t>(r[at]); };
+  std::size_t best_l = centre;
+  std::uint32_t run = 0xFFFFU;
+  std::uint32_t best = ~0U;  // no R has this pattern (a NaN)
+  const auto exact = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t l = begin; l < end; ++l) {
+      const std::uint32_t b = bits(l);
+      if (b < best || (b == best && distance(l) < distance(best_l))) {
+        best = b;
+        best_l = l;
+      }
+    }
+  };
+  std::size_t l = 0;
+  for (; l + 8 <= lags; l += 8) {
+    const AliasedWord* w = reinterpret_cast<const AliasedWord*>(r + l);
+    const std::uint32_t m4 =
+        min_halves(min_halves(high_halves(w[0], w[1]), high_halves(w[2], w[3])),
+                   min_halves(high_halves(w[4], w[5]), high_halves(w[6], w[7])));
+    const std::uint32_t m = min_halves(m4, m4 >> 16U) & 0xFFFFU;
+    if (m <= run) {
+      if (m < run) {
+        run = m;
+        best = ~0U;
+      }
+      exact(l, l + 8);
+    }
+  }
+  exact(l, lags);  // the lags past the last block, always compared exactly
+  return best_l;
+}
+
+// The largest R compared as floats, the nearest to the centre attaining it (the lower
+// lag first): for a largest R of +0 or below 2^-126 (not seen in practice), and ties.
+std::size_t float_peak(const float* r, std::size_t lags) {
+  const std::size_t centre = (lags - 1) / 2;
+  float best = r[0];
+  for (std::size_t l = 1; l < lags; ++l) {
+    best = r[l] > best ? r[l] : best;
+  }
+  for (std::size_t delta = 0; delta <= centre; ++delta) {
+    if (r[centre - delta] == best) return centre - delta;
+    if (r[centre + delta] == best) return centre + delta;
+  }
+  return centre;
+}
+
+// Curves of any length, in chunks of kArmChunkBlocks blocks, padded or not.
+[[gnu::noinline]] CurvePeak curve_chunked_armv7em(const CurveInput& in, float* r) {
   const std::size_t lags = in.lags;
   const std::size_t centre = (lags - 1) / 2;
   const std::int32_t w256 = in.window * 256;
@@ -366,58 +538,23 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
     consider(8 * blocks, lags);
   }
   if (run16 < 0) {
-    // Every R is negative (or -0): the largest is the smallest magnitude, i.e. the
-    // smallest bit pattern as unsigned, and equal values have equal patterns. Per block of
-    // 8 lags the least top half (two lags per USUB16 + SEL); a block whose least top half
-    // is at most the least so far is compared exactly (the least pattern, nearest the
-    // centre, the lower lag first), and a smaller top half drops what was compared before.
-    const auto bits = [r](std::size_t at) { return std::bit_cast<std::uint32_t>(r[at]); };
-    std::uint32_t run = 0xFFFFU;
-    std::uint32_t best = ~0U;  // no R has this pattern (a NaN)
-    const auto exact = [&](std::size_t begin, std::size_t end) {
-      for (std::size_t l = begin; l < end; ++l) {
-        const std::uint32_t b = bits(l);
-        if (b < best || (b == best && distance(l) < distance(best_l))) {
-          best = b;
-          best_l = l;
-        }
-      }
-    };
-    std::size_t l = 0;
-    for (; l + 8 <= lags; l += 8) {
-      const AliasedWord* w = reinterpret_cast<const AliasedWord*>(r + l);
-      const std::uint32_t m4 =
-          min_halves(min_halves(high_halves(w[0], w[1]), high_halves(w[2], w[3])),
-                     min_halves(high_halves(w[4], w[5]), high_halves(w[6], w[7])));
-      const std::uint32_t m = min_halves(m4, m4 >> 16U) & 0xFFFFU;
-      if (m <= run) {
-        if (m < run) {
-          run = m;
-          best = ~0U;
-        }
-        exact(l, l + 8);
-      }
-    }
-    exact(l, lags);  // the lags past the last block, always compared exactly
+    best_l = all_negative_peak(r, lags);
   } else if (run16 == 0) {
-    // The largest R is +0 or below 2^-126 (not seen in practice): compare as floats.
-    float best = r[0];
-    for (std::size_t l = 1; l < lags; ++l) {
-      best = r[l] > best ? r[l] : best;
-    }
-    best_l = centre;
-    for (std::size_t delta = 0; delta <= centre; ++delta) {
-      if (r[centre - delta] == best) {
-        best_l = centre - delta;
-        break;
-      }
-      if (r[centre + delta] == best) {
-        best_l = centre + delta;
-        break;
-      }
-    }
+    best_l = float_peak(r, lags);
   }
   return {r[best_l], best_l, combine_lanes(st.acc, lags)};
+}
+
+CurvePeak curve_armv7em(const CurveInput& in, float* r) {
+  if (!in.padded || in.lags > 8 * kArmListBlocks) {
+    return curve_chunked_armv7em(in, r);
+  }
+  const ArmCurvePass pass = curve_pass_armv7em(in, r);
+  if (pass.lag != kArmNoLag) {
+    return {std::bit_cast<float>(pass.peak), pass.lag, pass.mean};
+  }
+  const std::size_t lag = pass.top16 < 0 ? all_negative_peak(r, in.lags) : float_peak(r, in.lags);
+  return {r[lag], lag, pass.mean};
 }
 
 #endif

@@ -74,11 +74,14 @@ int check_lag_kernel() {
   return 0;
 }
 
-std::array<std::int32_t, kStride> g_p;
-std::array<std::int32_t, kStride> g_sj;
-std::array<float, kStride> g_inv;
-std::array<float, kStride> g_r_want;
-std::array<float, kStride> g_r_got;
+// The curve up to 2T + 1 = 521: past 512 lags (T > 255) a padded curve goes through the
+// armv7em variant's chunked driver, up to 512 through its one-pass block loop.
+constexpr std::size_t kCurveStride = 528;
+std::array<std::int32_t, kCurveStride> g_p;
+std::array<std::int32_t, kCurveStride> g_sj;
+std::array<float, kCurveStride> g_inv;
+std::array<float, kCurveStride> g_r_want;
+std::array<float, kCurveStride> g_r_got;
 
 int compare_curve(const detail::CurveInput& in, std::size_t trial) {
   const detail::CurvePeak want = detail::curve_scalar(in, g_r_want.data());
@@ -102,8 +105,8 @@ int check_curve() {
   }
   std::size_t trial = 0;
   // 2T + 1 lags: always odd (the tie rule is about the centre lag).
-  for (std::size_t lags : {1U, 3U, 7U, 9U, 15U, 17U, 181U, 257U, 259U, 401U}) {
-    for (int kind = 0; kind < 6; ++kind, ++trial) {
+  for (std::size_t lags : {1U, 3U, 7U, 9U, 15U, 17U, 181U, 257U, 259U, 401U, 511U, 513U, 521U}) {
+    for (int kind = 0; kind < 8; ++kind, ++trial) {
       // Sums as a real window would give them: |S| <= w 2^11, |P| <= w 2^22.
       const std::int32_t w = static_cast<std::int32_t>(kWindow);
       detail::CurveInput in;
@@ -129,6 +132,13 @@ int check_curve() {
           g_inv[l] = 1.0f / 1024.0f;
         }
         if (kind == 5) g_p[l] = 0;  // N = -S_i S_j
+        if (kind == 6 || kind == 7) {  // a plateau of 7 equal largest R (tie rule), > 0 or < 0
+          const auto d = static_cast<std::int32_t>(l) - static_cast<std::int32_t>(lags / 3);
+          const std::int32_t off = (d < 0 ? -d : d) > 3 ? (d < 0 ? -d : d) - 3 : 0;
+          g_p[l] = kind == 6 ? (1 << 24) - off * 4096 : -(1 << 20) - off * 64;
+          g_sj[l] = 0;
+          g_inv[l] = 1.0f / 1024.0f;
+        }
       }
       in.sums = g_p.data();
       in.partner_sums = g_sj.data();
