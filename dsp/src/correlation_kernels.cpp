@@ -289,15 +289,15 @@ struct ArmCurvePass {
 // instructions a pair; this is ~60): the block loop above over all blocks, the lanes
 // starting at +0; the eq. 8 mean from the lanes in s16-s23, in combine_lanes' order,
 // divided by 2T + 1 (s25); then the exact peak among the listed blocks (the list holds
-// at most every block: kArmListBlocks entries on the stack). With M the largest top half
+// at most every block: `listed`, kArmListBlocks entries). With M the largest top half
 // (> 0: R > 0 there), every lag of R's maximum has a key (R's bits as int32) of at least
 // M 2^16, so the best starts just below that; keys order like the values, and the
 // first, largest key is the peak unless another lag has the same key: then (and when
 // M <= 0: every R <= +0) the lag is left to C++, which applies the tie rule.
 // Padded: R = -0 past the lags (key INT32_MIN), never taken.
-[[gnu::always_inline]] inline ArmCurvePass curve_pass_armv7em(const CurveInput& in, float* r) {
+[[gnu::always_inline]] inline ArmCurvePass curve_pass_armv7em(const CurveInput& in, float* r,
+                                                              float** listed) {
   const std::size_t blocks = (in.lags + 7) / 8;
-  float* listed[kArmListBlocks];
   register const std::int32_t* p __asm__("r0") = in.sums;
   register const std::int32_t* sj __asm__("r1") = in.partner_sums;
   register const float* inv_j __asm__("r2") = in.partner_inv;
@@ -397,12 +397,114 @@ using AliasedKey [[gnu::may_alias]] = std::int32_t;
 
 constexpr std::size_t kArmChunkBlocks = 32;  // block maxima kept on the stack at a time
 
+// The largest R compared as floats, the nearest to the centre attaining it (the lower
+// lag first): for a largest R of +0 or below 2^-126 (not seen in practice), and ties.
+std::size_t float_peak(const float* r, std::size_t lags) {
+  const std::size_t centre = (lags - 1) / 2;
+  float best = r[0];
+  for (std::size_t l = 1; l < lags; ++l) {
+    best = r[l] > best ? r[l] : best;
+  }
+  for (std::size_t delta = 0; delta <= centre; ++delta) {
+    if (r[centre - delta] == best) return centre - delta;
+    if (r[centre + delta] == best) return centre + delta;
+  }
+  return centre;
+}
+
+// least_pattern_armv7em's exact pass, as the curve's but for the least pattern (as
+// unsigned): a pattern at most the least so far (r12) is taken at label 2K, or is a tie.
+#define BODYSCHEMA_LEAST_KEY(RK, K) \
+  "cmp " RK ", r12\n\t"             \
+  "bls 2" K "f\n\t"                 \
+  "3" K ":\n\t"
+#define BODYSCHEMA_LEAST_TAKE(RK, K, OFFSET) \
+  "2" K ":\n\t"                              \
+  "beq 8f\n\t"                               \
+  "mov r12, " RK "\n\t"                      \
+  "sub r3, r1, #" OFFSET "\n\t"              \
+  "b 3" K "b\n\t"
+
+// The least bit pattern (as unsigned) among the lags of `blocks` whole blocks of r, for
+// all_negative_peak: per block of 8 lags the least top half (four PKHTB put two lags' in
+// a word, three USUB16 + SEL the least per half, one more after a rotation the least of
+// the two), 18 instructions a block; the blocks that attain the least so far are listed
+// (a smaller one restarts the list). Then each listed block's 8 patterns are compared
+// with the least so far, starting just below (T + 1) 2^16 for the least top half T: the
+// first, least pattern is the answer (*best its pattern) unless another lag has the same
+// one, a tie: nullptr, for the tie rule in C++. 1 <= blocks <= kArmListBlocks, the
+// entries of `listed`.
+[[gnu::noinline]] const float* least_pattern_armv7em(const float* r, std::size_t blocks,
+                                                     std::uint32_t* best, float** listed) {
+  register const float* at __asm__("r0") = r;
+  register const float* end __asm__("r1") = r + 8 * blocks;
+  register float** list_start __asm__("r2") = listed;
+  register const float* least __asm__("r3") = nullptr;
+  register std::uint32_t least_bits __asm__("r12");
+  register float** list __asm__("lr") = listed;
+  __asm__ volatile(
+      "mvn r12, #0\n\t"  // the least top half so far: none (0xFFFF in both halves)
+      "1:\n\t"
+      "ldm r0!, {r4-r11}\n\t"
+      "pkhtb r4, r5, r4, asr #16\n\t"  // top halves of lags 1 and 0
+      "pkhtb r6, r7, r6, asr #16\n\t"
+      "pkhtb r8, r9, r8, asr #16\n\t"
+      "pkhtb r10, r11, r10, asr #16\n\t"
+      "usub16 r5, r4, r6\n\t"  // GE where r4 >= r6: take r6 there
+      "sel r4, r6, r4\n\t"
+      "usub16 r5, r8, r10\n\t"
+      "sel r8, r10, r8\n\t"
+      "usub16 r5, r4, r8\n\t"
+      "sel r4, r8, r4\n\t"
+      "ror r5, r4, #16\n\t"
+      "usub16 r6, r4, r5\n\t"
+      "sel r4, r5, r4\n\t"  // the block's least top half, in both halves
+      "cmp r4, r12\n\t"
+      "bhi 2f\n\t"
+      "itt lo\n\t"  // a new least: the list restarts
+      "movlo r12, r4\n\t"
+      "movlo lr, r2\n\t"
+      "str r0, [lr], #4\n\t"  // the block's end
+      "2:\n\t"
+      "cmp r0, r1\n\t"
+      "bne 1b\n\t"
+      "lsr r12, r12, #16\n\t"  // T
+      "add r12, r12, #1\n\t"
+      "lsl r12, r12, #16\n\t"  // the least pattern so far: (T + 1) 2^16
+      "6:\n\t"
+      "ldr r1, [r2], #4\n\t"
+      "ldmdb r1, {r4-r11}\n\t"
+      BODYSCHEMA_LEAST_KEY("r4", "0") BODYSCHEMA_LEAST_KEY("r5", "1")
+      BODYSCHEMA_LEAST_KEY("r6", "2") BODYSCHEMA_LEAST_KEY("r7", "3")
+      BODYSCHEMA_LEAST_KEY("r8", "4") BODYSCHEMA_LEAST_KEY("r9", "5")
+      BODYSCHEMA_LEAST_KEY("r10", "6") BODYSCHEMA_LEAST_KEY("r11", "7")
+      "cmp r2, lr\n\t"
+      "bne 6b\n\t"
+      "b 10f\n\t"
+      BODYSCHEMA_LEAST_TAKE("r4", "0", "32") BODYSCHEMA_LEAST_TAKE("r5", "1", "28")
+      BODYSCHEMA_LEAST_TAKE("r6", "2", "24") BODYSCHEMA_LEAST_TAKE("r7", "3", "20")
+      BODYSCHEMA_LEAST_TAKE("r8", "4", "16") BODYSCHEMA_LEAST_TAKE("r9", "5", "12")
+      BODYSCHEMA_LEAST_TAKE("r10", "6", "8") BODYSCHEMA_LEAST_TAKE("r11", "7", "4")
+      "8:\n\t"
+      "mov r3, #0\n\t"  // a tie
+      "10:\n\t"
+      : "+r"(at), "+r"(end), "+r"(list_start), "+r"(least), "=r"(least_bits), "+r"(list)
+      :
+      : "r4", "r5", "r6", "r7", "r8", "r9", "r10", "r11", "cc", "memory");
+  *best = least_bits;
+  return least;
+}
+
+#undef BODYSCHEMA_LEAST_TAKE
+#undef BODYSCHEMA_LEAST_KEY
+
 // Every R is negative (or -0): the largest is the smallest magnitude, i.e. the smallest
 // bit pattern as unsigned, and equal values have equal patterns. Per block of 8 lags the
 // least top half (two lags per USUB16 + SEL); a block whose least top half is at most the
 // least so far is compared exactly (the least pattern, nearest the centre, the lower lag
-// first), and a smaller top half drops what was compared before.
-std::size_t all_negative_peak(const float* r, std::size_t lags) {
+// first), and a smaller top half drops what was compared before. Up to kArmListBlocks
+// whole blocks in least_pattern_armv7em, given `listed` (kArmListBlocks entries).
+std::size_t all_negative_peak(const float* r, std::size_t lags, float** listed) {
   const std::size_t centre = (lags - 1) / 2;
   const auto distance = [centre](std::size_t l) { return l > centre ? l - centre : centre - l; };
   const auto bits = [r](std::size_t at) { return std::bit_cast<std::uint32_t>(r[at]); };
@@ -419,6 +521,12 @@ std::size_t all_negative_peak(const float* r, std::size_t lags) {
     }
   };
   std::size_t l = 0;
+  if (listed != nullptr && lags >= 8 && lags / 8 <= kArmListBlocks) {
+    const float* least = least_pattern_armv7em(r, lags / 8, &best, listed);
+    if (least == nullptr) return float_peak(r, lags);  // a tie among the whole blocks
+    best_l = static_cast<std::size_t>(least - r);
+    l = lags / 8 * 8;
+  }
   for (; l + 8 <= lags; l += 8) {
     const AliasedWord* w = reinterpret_cast<const AliasedWord*>(r + l);
     const std::uint32_t m4 =
@@ -435,21 +543,6 @@ std::size_t all_negative_peak(const float* r, std::size_t lags) {
   }
   exact(l, lags);  // the lags past the last block, always compared exactly
   return best_l;
-}
-
-// The largest R compared as floats, the nearest to the centre attaining it (the lower
-// lag first): for a largest R of +0 or below 2^-126 (not seen in practice), and ties.
-std::size_t float_peak(const float* r, std::size_t lags) {
-  const std::size_t centre = (lags - 1) / 2;
-  float best = r[0];
-  for (std::size_t l = 1; l < lags; ++l) {
-    best = r[l] > best ? r[l] : best;
-  }
-  for (std::size_t delta = 0; delta <= centre; ++delta) {
-    if (r[centre - delta] == best) return centre - delta;
-    if (r[centre + delta] == best) return centre + delta;
-  }
-  return centre;
 }
 
 // Curves of any length, in chunks of kArmChunkBlocks blocks, padded or not.
@@ -538,7 +631,7 @@ std::size_t float_peak(const float* r, std::size_t lags) {
     consider(8 * blocks, lags);
   }
   if (run16 < 0) {
-    best_l = all_negative_peak(r, lags);
+    best_l = all_negative_peak(r, lags, nullptr);
   } else if (run16 == 0) {
     best_l = float_peak(r, lags);
   }
@@ -549,11 +642,13 @@ CurvePeak curve_armv7em(const CurveInput& in, float* r) {
   if (!in.padded || in.lags > 8 * kArmListBlocks) {
     return curve_chunked_armv7em(in, r);
   }
-  const ArmCurvePass pass = curve_pass_armv7em(in, r);
+  float* listed[kArmListBlocks];  // the blocks to compare exactly
+  const ArmCurvePass pass = curve_pass_armv7em(in, r, listed);
   if (pass.lag != kArmNoLag) {
     return {std::bit_cast<float>(pass.peak), pass.lag, pass.mean};
   }
-  const std::size_t lag = pass.top16 < 0 ? all_negative_peak(r, in.lags) : float_peak(r, in.lags);
+  const std::size_t lag =
+      pass.top16 < 0 ? all_negative_peak(r, in.lags, listed) : float_peak(r, in.lags);
   return {r[lag], lag, pass.mean};
 }
 
