@@ -106,6 +106,7 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   }
   static_assert(kCatchUpGroup <= detail::kMaxGroup);
   kernel_ = detail::lag_group_kernel_for(detail::detected_isa());
+  pair_kernel_ = detail::lag_kernel_for(detail::detected_isa());
   const detail::ShiftedKernels shifted_kernels =
       detail::shifted_kernels_for(detail::detected_isa());
   shifted_kernel_ = config.window_cache ? shifted_kernels.kernel : nullptr;
@@ -269,9 +270,75 @@ const PartnerWindow& LagCovariance::prepare_partner(std::size_t j, bool with_sta
   return partner_;
 }
 
-void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_t j) {
+void LagCovariance::pack_reference_words(std::uint32_t* a, std::size_t i,
+                                         std::size_t pending) const {
+  // a[r] = (x_i(t - r), -x_i(t - r - w)), newest first, as the kernel wants. In
+  // contiguous pieces: where the ring wraps under either run, the next piece starts at
+  // slot 0 (at most three pieces).
   const std::int64_t t = reference_time();
   const auto w = static_cast<std::int64_t>(window_);
+  for (std::size_t r = 0; r < pending;) {
+    const auto back = static_cast<std::int64_t>(r);
+    const std::span<const std::int16_t> entering = history_.run_back_from(i, t - back);
+    const std::span<const std::int16_t> leaving = history_.run_back_from(i, t - back - w);
+    std::size_t piece = pending - r;
+    piece = entering.size() < piece ? entering.size() : piece;
+    piece = leaving.size() < piece ? leaving.size() : piece;
+    pack_reference_(a + r, entering.data(), leaving.data(), piece);
+    r += piece;
+  }
+}
+
+#if defined(__ARM_FEATURE_DSP)
+void LagCovariance::catch_up_each(std::size_t first, std::size_t last, std::size_t j) {
+  // This build's lag kernel takes one pair at a time (its group kernel is a loop over
+  // the pairs), so the pairs go one by one, with what they share found once: every
+  // sensor's ring has the same write position, so x_i(t - r) and x_i(t - r - w) start
+  // at the same slot of every ring, depth() samples apart from one sensor to the next,
+  // and wrap at the same r. About 60 instructions a pair fewer than catch_up_run's
+  // groups (no group bookkeeping, no slot arithmetic after each kernel call).
+  const std::int64_t t = reference_time();
+  const auto w = static_cast<std::int64_t>(window_);
+  const std::size_t lags = lag_count(max_lag_);
+  const std::span<const std::int16_t> entering = history_.run_back_from(first, t);
+  const std::span<const std::int16_t> leaving = history_.run_back_from(first, t - w);
+  const std::size_t whole = entering.size() < leaving.size() ? entering.size() : leaving.size();
+  const std::size_t depth = history_.depth();
+  const std::int16_t* in = entering.data();
+  const std::int16_t* out = leaving.data();
+  const std::uint32_t* b = partner_.packed.data();
+  std::uint32_t* a = reference_packed_.data();
+  const std::size_t p0 = pair_index(first, j);
+  std::int64_t* synced = synced_.data() + p0;
+  std::int32_t* sums = sums_.data() + p0 * stride_;
+  const detail::PackKernel pack = pack_reference_;
+  const detail::LagKernel kernel = pair_kernel_;
+  for (std::size_t i = first; i < last; ++i, ++synced, sums += stride_, in += depth, out += depth) {
+    const std::int64_t since = *synced;
+    if (since >= t) {
+      continue;  // current already
+    }
+    // Invariant (the schedule's): at most K samples pending, and partner j is current.
+    const auto pending = static_cast<std::size_t>(t - since);
+    *synced = t;
+    if (pending <= whole) {
+      pack(a, in, out, pending);
+    } else {
+      pack_reference_words(a, i, pending);
+    }
+    kernel(sums, lags, a, pending, b);
+  }
+}
+#endif
+
+void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_t j) {
+#if defined(__ARM_FEATURE_DSP)
+  if (reference_ring_.empty()) {
+    catch_up_each(first, last, j);
+    return;
+  }
+#endif
+  const std::int64_t t = reference_time();
   std::int32_t* sums[kCatchUpGroup];
   const std::uint32_t* packed[kCatchUpGroup];
   std::size_t i = first;
@@ -298,21 +365,8 @@ void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_
           packed[g] = reference_ring_.data() + 2 * every_ * (i + g) + reference_head_;
           continue;
         }
-        // a[r] = (x_i(t - r), -x_i(t - r - w)), newest first, as the kernel wants.
         std::uint32_t* a = reference_packed_.data() + g * every_;
-        // In contiguous pieces: where the ring wraps under either run, the next piece
-        // starts at slot 0 (at most three pieces).
-        for (std::size_t r = 0; r < pending;) {
-          const auto back = static_cast<std::int64_t>(r);
-          const std::span<const std::int16_t> entering = history_.run_back_from(i + g, t - back);
-          const std::span<const std::int16_t> leaving =
-              history_.run_back_from(i + g, t - back - w);
-          std::size_t piece = pending - r;
-          piece = entering.size() < piece ? entering.size() : piece;
-          piece = leaving.size() < piece ? leaving.size() : piece;
-          pack_reference_(a + r, entering.data(), leaving.data(), piece);
-          r += piece;
-        }
+        pack_reference_words(a, i + g, pending);
         packed[g] = a;
       }
       // Aligned shifted rows cost about as much to build as they save on three pairs.

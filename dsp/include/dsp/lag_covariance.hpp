@@ -272,6 +272,13 @@ class LagCovariance {
   [[nodiscard]] std::size_t sensors() const { return history_.sensors(); }
 
  private:
+  // The reference words of pair (i, j)'s `pending` samples into a (every_ words).
+  void pack_reference_words(std::uint32_t* a, std::size_t i, std::size_t pending) const;
+#if defined(__ARM_FEATURE_DSP)
+  // catch_up_run without the window cache, pair by pair.
+  void catch_up_each(std::size_t first, std::size_t last, std::size_t j);
+#endif
+
   SampleHistory history_;
   std::span<std::int32_t> sums_{};
   std::span<std::int64_t> synced_{};
@@ -306,6 +313,7 @@ class LagCovariance {
   std::span<std::uint32_t> shifted_{};
   std::size_t ring_head_ = 0;
   detail::LagGroupKernel kernel_ = nullptr;
+  detail::LagKernel pair_kernel_ = nullptr;  // one pair: catch_up_each (Cortex-M4)
   detail::ShiftedLagKernel shifted_kernel_ = nullptr;
   detail::ShiftBuilder shift_builder_ = nullptr;
   detail::PackKernel pack_ = nullptr;
