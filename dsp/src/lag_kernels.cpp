@@ -697,7 +697,9 @@ void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_
   // independent of the others), then one odd sample and the lags past the last block.
   const std::size_t blocks = lags / 4;
   std::size_t r = 0;
-  if (blocks > 0) {
+  if (blocks > 0 && count == 10) {
+    lag_pass_armv7em<5>(sums, blocks, a, b);  // a whole round pending: the usual case
+  } else if (blocks > 0) {
     for (; count - r >= 10; r += 10) {
       lag_pass_armv7em<5>(sums, blocks, a + r, b + r);
     }
