@@ -304,16 +304,17 @@ void LagCovariance::catch_up_each(std::size_t first, std::size_t last, std::size
   const std::span<const std::int16_t> leaving = history_.run_back_from(first, t - w);
   const std::size_t whole = entering.size() < leaving.size() ? entering.size() : leaving.size();
   const std::size_t depth = history_.depth();
+  const std::size_t stride = stride_;
   const std::int16_t* in = entering.data();
   const std::int16_t* out = leaving.data();
   const std::uint32_t* b = partner_.packed.data();
   std::uint32_t* a = reference_packed_.data();
   const std::size_t p0 = pair_index(first, j);
   std::int64_t* synced = synced_.data() + p0;
-  std::int32_t* sums = sums_.data() + p0 * stride_;
+  std::int32_t* sums = sums_.data() + p0 * stride;
   const detail::PackKernel pack = pack_reference_;
   const detail::LagKernel kernel = pair_kernel_;
-  for (std::size_t i = first; i < last; ++i, ++synced, sums += stride_, in += depth, out += depth) {
+  for (std::size_t i = first; i < last; ++i, ++synced, sums += stride, in += depth, out += depth) {
     const std::int64_t since = *synced;
     if (since >= t) {
       continue;  // current already

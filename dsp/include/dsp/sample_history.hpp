@@ -43,7 +43,8 @@ class SampleHistory {
 
   /// The contiguous newest-first run starting at absolute index `end`: run[m] is
   /// x(end - m) for m < run.size() (the run stops where the ring wraps). Same range
-  /// of `end` as at().
+  /// of `end` as at(). The rings share one write position and lie one after another:
+  /// run_back_from(sensor + 1, end) is the same run of the next sensor, depth() samples on.
   [[nodiscard]] std::span<const std::int16_t> run_back_from(std::size_t sensor,
                                                             std::int64_t end) const {
     const std::size_t pos = slot(end);
