@@ -691,15 +691,41 @@ void lag_pass_armv7em(std::int32_t* sums, std::size_t blocks, const std::uint32_
 #undef BODYSCHEMA_PAIR
 #undef BODYSCHEMA_SMLAD4
 
-void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_t* a,
-                        std::size_t count, const std::uint32_t* b) {
+// sum += dot2(a[k], b[k]) for k < 10, a whole round pending (the schedule's usual case),
+// for a lag past the last block of 4: two samples per pair of LDRDs (22 instructions
+// against about 45 from the C++).
+[[gnu::always_inline]] inline void lag_tail10_armv7em(std::int32_t* sum, const std::uint32_t* a,
+                                                      const std::uint32_t* b) {
+  std::int32_t acc = *sum;
+  const std::uint32_t* pa = a;
+  const std::uint32_t* pb = b;
+  std::uint32_t a0;
+  std::uint32_t a1;
+  std::uint32_t b0;
+  std::uint32_t b1;
+  __asm__(
+      ".rept 5\n\t"
+      "ldrd %[a0], %[a1], [%[pa]], #8\n\t"
+      "ldrd %[b0], %[b1], [%[pb]], #8\n\t"
+      "smlad %[acc], %[a0], %[b0], %[acc]\n\t"
+      "smlad %[acc], %[a1], %[b1], %[acc]\n\t"
+      ".endr"
+      : [acc] "+r"(acc), [pa] "+r"(pa), [pb] "+r"(pb), [a0] "=&r"(a0), [a1] "=&r"(a1),
+        [b0] "=&r"(b0), [b1] "=&r"(b1)
+      : "m"(*reinterpret_cast<const std::uint32_t(*)[10]>(a)),
+        "m"(*reinterpret_cast<const std::uint32_t(*)[10]>(b)));
+  *sum = acc;
+}
+
+// Any number of lags and pending samples.
+[[gnu::noinline]] void lag_kernel_any_armv7em(std::int32_t* sums, std::size_t lags,
+                                              const std::uint32_t* a, std::size_t count,
+                                              const std::uint32_t* b) {
   // The sum over samples splits into passes of at most 10 (the r-range of a pass is
   // independent of the others), then one odd sample and the lags past the last block.
   const std::size_t blocks = lags / 4;
   std::size_t r = 0;
-  if (blocks > 0 && count == 10) {
-    lag_pass_armv7em<5>(sums, blocks, a, b);  // a whole round pending: the usual case
-  } else if (blocks > 0) {
+  if (blocks > 0) {
     for (; count - r >= 10; r += 10) {
       lag_pass_armv7em<5>(sums, blocks, a + r, b + r);
     }
@@ -728,32 +754,30 @@ void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_
     }
   }
   for (std::size_t l = 4 * blocks; l < lags; ++l) {
+    if (count == 10) {
+      lag_tail10_armv7em(sums + l, a, b + l);
+      continue;
+    }
     std::int32_t acc = sums[l];
-    if (count == 10) {  // a whole round pending (the schedule's usual case): unrolled,
-      // two samples per pair of LDRDs (22 instructions against about 45 from the C++)
-      const std::uint32_t* pa = a;
-      const std::uint32_t* pb = b + l;
-      std::uint32_t a0;
-      std::uint32_t a1;
-      std::uint32_t b0;
-      std::uint32_t b1;
-      __asm__(
-          ".rept 5\n\t"
-          "ldrd %[a0], %[a1], [%[pa]], #8\n\t"
-          "ldrd %[b0], %[b1], [%[pb]], #8\n\t"
-          "smlad %[acc], %[a0], %[b0], %[acc]\n\t"
-          "smlad %[acc], %[a1], %[b1], %[acc]\n\t"
-          ".endr"
-          : [acc] "+r"(acc), [pa] "+r"(pa), [pb] "+r"(pb), [a0] "=&r"(a0), [a1] "=&r"(a1),
-            [b0] "=&r"(b0), [b1] "=&r"(b1)
-          : "m"(*reinterpret_cast<const std::uint32_t(*)[10]>(a)),
-            "m"(*reinterpret_cast<const std::uint32_t(*)[10]>(b + l)));
-    } else {
-      for (std::size_t k = 0; k < count; ++k) {
-        acc = smlad(a[k], b[l + k], acc);
-      }
+    for (std::size_t k = 0; k < count; ++k) {
+      acc = smlad(a[k], b[l + k], acc);
     }
     sums[l] = acc;
+  }
+}
+
+void lag_kernel_armv7em(std::int32_t* sums, std::size_t lags, const std::uint32_t* a,
+                        std::size_t count, const std::uint32_t* b) {
+  if (count != 10 || lags < 4) {
+    lag_kernel_any_armv7em(sums, lags, a, count, b);
+    return;
+  }
+  // A whole round pending (the schedule's usual case): one 10-sample pass and the lags
+  // past the last block, with nothing of the general case's bookkeeping around them.
+  const std::size_t blocks = lags / 4;
+  lag_pass_armv7em<5>(sums, blocks, a, b);
+  for (std::size_t l = 4 * blocks; l < lags; ++l) {
+    lag_tail10_armv7em(sums + l, a, b + l);
   }
 }
 #endif
