@@ -123,9 +123,9 @@ CurvePeak curve_scalar(const CurveInput& in, float* r) {
 namespace {
 
 #if defined(__ARM_FEATURE_DSP) && defined(__ARM_FP)
-// Cortex-M4F: the whole curve in about 13.8 instructions per lag at 2T + 1 = 181, 101 per
-// block of 8 in the loop and the driver's exact peak (against about 28 for curve_scalar's
-// int64 and CLZ conversion), same bits.
+// Cortex-M4F: the whole curve in about 13.4 instructions per lag at 2T + 1 = 181, 101 per
+// block of 8 in the loop and ~105 a curve for the entry, the mean and the exact peak
+// (against about 28 for curve_scalar's int64 and CLZ conversion), same bits.
 //
 // Exact numerator, rounded once, without a 64-bit shift or a CLZ: with W = 256 w and
 // NS = -256 S_i, SMULL + SMLAL give 256 N = W P + NS S_j as (hi, lo). Then
@@ -285,8 +285,8 @@ struct ArmCurvePass {
 
 // A padded curve of at most kArmListBlocks blocks in one asm block, with no C++ between
 // the block loop, the mean and the peak (the driver's entry, the call with ten
-// arguments, the lanes' store and reload and the exact pass in C++ cost ~230
-// instructions a pair; this is ~60): the block loop above over all blocks, the lanes
+// arguments, the lanes' store and reload and the exact pass in C++ cost ~235
+// instructions a pair; with this ~105): the block loop above over all blocks, the lanes
 // starting at +0; the eq. 8 mean from the lanes in s16-s23, in combine_lanes' order,
 // divided by 2T + 1 (s25); then the exact peak among the listed blocks (the list holds
 // at most every block: `listed`, kArmListBlocks entries). With M the largest top half

@@ -10,7 +10,7 @@
 //
 // Every variant returns bit-identical R, lag and mean (the peak compares equal; its
 // sign when it is zero may differ). Chosen once at run time on x86-64; the Cortex-M4F
-// variant (curve_armv7em, inline assembly, about 14 instructions per lag) is the only
+// variant (curve_armv7em, inline assembly, about 13.4 instructions per lag) is the only
 // one on that target and is tested against curve_scalar on the board
 // (tests/target/dsp_kernels_image.cpp).
 //

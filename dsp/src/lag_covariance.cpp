@@ -295,7 +295,7 @@ void LagCovariance::catch_up_each(std::size_t first, std::size_t last, std::size
   // the pairs), so the pairs go one by one, with what they share found once: every
   // sensor's ring has the same write position, so x_i(t - r) and x_i(t - r - w) start
   // at the same slot of every ring, depth() samples apart from one sensor to the next,
-  // and wrap at the same r. About 60 instructions a pair fewer than catch_up_run's
+  // and wrap at the same r. About 50 instructions a pair fewer than catch_up_run's
   // groups (no group bookkeeping, no slot arithmetic after each kernel call).
   const std::int64_t t = reference_time();
   const auto w = static_cast<std::int64_t>(window_);
