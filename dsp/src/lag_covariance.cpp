@@ -144,14 +144,14 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
     reference_sum_[k] += in - out;
     reference_sq_sum_[k] += in * in - out * out;
   }
-  if (!reference_inv_.empty()) {
+  if (kReferenceRing && !reference_inv_.empty()) {
     // Every sensor's 1 / sqrt(w sum x^2 - (sum x)^2) at once (the same float as
     // inverse_spread: the spread is exact in double), instead of once per pair.
-    const auto wd = static_cast<double>(window_);
+    const auto wd = static_cast<Exact>(window_);
     for (std::size_t k = 0; k < history_.sensors(); ++k) {
-      const auto sum = static_cast<double>(reference_sum_[k]);
+      const auto sum = static_cast<Exact>(reference_sum_[k]);
       reference_inv_[k] =
-          inverse_spread_of(wd * static_cast<double>(reference_sq_sum_[k]) - sum * sum);
+          inverse_spread_of(wd * static_cast<Exact>(reference_sq_sum_[k]) - sum * sum);
     }
   }
   if (!ring_sums_.empty()) {
@@ -186,7 +186,7 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
       }
     }
   }
-  if (!reference_ring_.empty()) {
+  if ((kReferenceRing || !ring_sums_.empty()) && !reference_ring_.empty()) {
     // Each sensor's catch-up word for the new reference instant, once per sample.
     reference_head_ = (reference_head_ == 0 ? every_ : reference_head_) - 1;
     for (std::size_t k = 0; k < history_.sensors(); ++k) {

@@ -352,7 +352,7 @@ class LagCovariance {
 [[nodiscard]] float inverse_spread(std::int64_t spread);
 
 inline float LagCovariance::reference_inv_sd(std::size_t i, std::int64_t spread) const {
-  if (!reference_inv_.empty()) {
+  if (kReferenceRing && !reference_inv_.empty()) {
     return reference_inv_[i];  // push() inverted every sensor's spread, a vector at a time
   }
   if (!ring_inv_sd_.empty()) {

@@ -63,7 +63,7 @@ class PowerIterationMds {
   /// solution until finish_update().
   void begin_update(std::span<const float> distances) {
     double_centre(distances);
-    copy_columns();
+    if constexpr (kColumnCopy) copy_columns();
   }
 
   /// Sensors to map: bit i set = sensor i is included (default all). Excluded sensors
