@@ -11,6 +11,7 @@ add_library(bodyschema_dsp STATIC
   src/incremental_map.cpp
   src/smoothed_correlation.cpp
   src/null_similarity.cpp
+  src/path_completion.cpp
   src/confident_distance.cpp
   src/power_iteration_mds.cpp
   src/clustering.cpp

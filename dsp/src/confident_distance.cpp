@@ -142,6 +142,7 @@ ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std:
   out.lag = static_cast<std::int16_t>(static_cast<std::int32_t>(a.index) -
                                       static_cast<std::int32_t>(max_lag));
   out.ambiguous = a.ambiguous;
+  out.at_edge = !a.interior;
   const float position = static_cast<float>(out.lag) + a.offset_lags;
   out.magnitude_lags = position < 0.0f ? -position : position;
   const float prominence = a.value - mean;
@@ -152,15 +153,21 @@ ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std:
 }
 
 bool ConfidentDistance::init(std::size_t sensors, float learning_rate, Arena& arena) {
+  if (sensors < 2 || sensors > kMaxSensors) return false;  // complete() masks 64 bits
   sum_ = arena.take<float>(pair_count(sensors));
   weight_ = arena.take<float>(pair_count(sensors));
+  edge_ = arena.take<float>(pair_count(sensors));
+  evidence_ = arena.take<PairEvidence>(pair_count(sensors));
   path_ = arena.take<float>(sensors * sensors);
   if (arena.failed()) return false;
   n_ = sensors;
   for (float& v : sum_) v = 0.0f;
   for (float& v : weight_) v = 0.0f;
+  for (float& v : edge_) v = 0.0f;
   ambiguous_ = 0;
   completed_ = 0;
+  raised_ = 0;
+  larger_than_lags_ = false;
   rate_ = learning_rate;
   return true;
 }
@@ -173,6 +180,7 @@ float ConfidentDistance::fold(std::size_t i, std::size_t j, const ConfidentTdoa&
     const float g = rate_ * t.confidence;
     sum_[k] += g * (t.magnitude_lags - sum_[k]);
     weight_[k] += g * (1.0f - weight_[k]);
+    edge_[k] += g * ((t.at_edge ? 1.0f : 0.0f) - edge_[k]);
   }
   return weight_[k] > 0.0f ? sum_[k] / weight_[k] : 0.0f;
 }
@@ -183,60 +191,57 @@ float ConfidentDistance::distance(std::size_t i, std::size_t j) const {
   return weight_[k] > 0.0f ? sum_[k] / weight_[k] : 0.0f;
 }
 
+float ConfidentDistance::edge_share(std::size_t i, std::size_t j) const {
+  if (i == j) return 0.0f;
+  const std::size_t k = index(i, j);
+  return weight_[k] > 0.0f ? edge_[k] / weight_[k] : 0.0f;
+}
+
 std::span<const float> ConfidentDistance::complete(std::span<const float> distances,
                                                    std::uint64_t included) {
   const std::size_t n = n_;
   const auto in_map = [included](std::size_t k) { return ((included >> k) & 1U) != 0; };
+  // Two passes over the pairs: whether the body is larger than T spans, then what
+  // each pair is worth. It is once some pair with the evidence of kCensoredEvidence
+  // full-confidence evaluations is censored (edge share >= kCensoredShare), and stays
+  // so while some pair's share is at least kCensoredRelease (hysteresis: near the
+  // boundary the largest share wanders about 0.5). Until then every pair with evidence
+  // is taken as measured (a ring the size of T, I-a, never gets there, and its
+  // saturated far pairs measured better than paths along the rim); while it is, a pair
+  // with even kPathShare of its weight at the edge is a lower bound, and only the pairs
+  // below that are steps of a path.
   std::size_t pairs = 0;
   std::size_t missing = 0;
+  bool censored = false;
+  bool held = false;
+  const float min_weight = kCensoredEvidence * rate_;
   for (std::size_t j = 1; j < n; ++j) {
     if (!in_map(j)) continue;
     for (std::size_t i = 0; i < j; ++i) {
       if (!in_map(i)) continue;
+      const std::size_t k = pair_index(i, j);
       ++pairs;
-      missing += weight_[pair_index(i, j)] > 0.0f ? 0U : 1U;
+      missing += weight_[k] > 0.0f ? 0U : 1U;
+      // edge / weight >= share without the division.
+      const bool weighty = weight_[k] >= min_weight && weight_[k] > 0.0f;
+      censored = censored || (weighty && edge_[k] >= kCensoredShare * weight_[k]);
+      held = held || (weighty && edge_[k] >= kCensoredRelease * weight_[k]);
     }
   }
-  if (missing == 0 || missing == pairs) return distances;
-  constexpr float kNone = 3.0e38f;
-  float largest = 0.0f;
-  for (std::size_t i = 0; i < n; ++i) {
-    path_[i * n + i] = 0.0f;
-    for (std::size_t j = i + 1; j < n; ++j) {
-      const bool known = weight_[pair_index(i, j)] > 0.0f;
-      const bool relax = in_map(i) && in_map(j);
-      const float d = !relax ? distances[i * n + j] : (known ? distances[i * n + j] : kNone);
-      if (relax && known) largest = d > largest ? d : largest;
-      path_[i * n + j] = d;
-      path_[j * n + i] = d;
-    }
+  larger_than_lags_ = censored || (larger_than_lags_ && held);
+  if (missing == pairs || (missing == 0 && !larger_than_lags_)) return distances;
+  const float share = larger_than_lags_ ? kPathShare : 2.0f;  // 2: no pair is a bound
+  for (std::size_t k = 0; k < pair_count(n); ++k) {
+    evidence_[k] = !(weight_[k] > 0.0f)       ? PairEvidence::none
+                   : edge_[k] >= share * weight_[k] ? PairEvidence::lower_bound
+                                                     : PairEvidence::measured;
   }
-  // Shortest paths through the sensors in the map only, over the pairs with evidence.
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!in_map(k)) continue;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!in_map(i)) continue;
-      const float ik = path_[i * n + k];
-      if (ik >= kNone) continue;
-      for (std::size_t j = 0; j < n; ++j) {
-        if (!in_map(j)) continue;
-        const float via = ik + path_[k * n + j];
-        if (via < path_[i * n + j]) path_[i * n + j] = via;
-      }
-    }
+  PathCompletionCounts counts;
+  if (complete_through_paths(distances, evidence_, n, included, path_, counts) != Status::ok) {
+    return distances;  // unreachable: n and the spans are checked at init
   }
-  // Pairs with evidence keep their own distance; only the missing ones take the path.
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = i + 1; j < n; ++j) {
-      float d = distances[i * n + j];
-      if (in_map(i) && in_map(j) && !(weight_[pair_index(i, j)] > 0.0f)) {
-        d = path_[i * n + j] < kNone ? path_[i * n + j] : largest;
-      }
-      path_[i * n + j] = d;
-      path_[j * n + i] = d;
-    }
-  }
-  completed_ += missing;
+  completed_ += counts.filled;
+  raised_ += counts.raised;
   return path_;
 }
 

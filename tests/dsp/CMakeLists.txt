@@ -12,6 +12,8 @@ bodyschema_test(smoothed_correlation_test SOURCES smoothed_correlation_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(confident_distance_test SOURCES confident_distance_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
+bodyschema_test(path_completion_test SOURCES path_completion_test.cpp
+  LABELS "property;dsp" LIBS bodyschema::dsp)
 bodyschema_test(metrics_test SOURCES metrics_test.cpp LABELS "unit;dsp" LIBS bodyschema::metrics)
 bodyschema_test(no_heap_test SOURCES no_heap_test.cpp ../support/allocation_counter.cpp
   LABELS "unit;dsp;noheap" LIBS bodyschema::dsp)

@@ -277,6 +277,77 @@ TEST(ConfidentDistance, PairsWithoutEvidenceAreCompletedByTheShortestPath) {
   EXPECT_EQ(part.d.complete(n, 0x3).data(), n.data());
 }
 
+TEST(ConfidentDistance, ACensoredPairTurnsEdgeHeavyPairsIntoLowerBounds) {
+  // A chain 0 - 1 - 2 - 3 seen inside [-T, T] at 5; 0-2 and 1-3 at 9 with 20 % of
+  // their weight at the edge; 0-3 saturated at T = 10, 80 % at the edge.
+  const float rate = 0.01f;
+  Distances c(4, rate);
+  const auto edge = [](float magnitude, bool at_edge) {
+    ConfidentTdoa t = at(magnitude, 1.0f);
+    t.at_edge = at_edge;
+    return t;
+  };
+  for (int k = 0; k < 100; ++k) {
+    c.d.fold(0, 1, edge(5.0f, false));
+    c.d.fold(1, 2, edge(5.0f, false));
+    c.d.fold(2, 3, edge(5.0f, false));
+    c.d.fold(0, 2, edge(k % 5 == 0 ? 10.0f : 8.75f, k % 5 == 0));
+    c.d.fold(1, 3, edge(k % 5 == 0 ? 10.0f : 8.75f, k % 5 == 0));
+    c.d.fold(0, 3, edge(k % 5 == 0 ? 6.0f : 10.0f, k % 5 != 0));
+  }
+  EXPECT_NEAR(c.d.edge_share(0, 3), 0.8f, 0.02f);
+  EXPECT_NEAR(c.d.edge_share(2, 0), 0.2f, 0.02f);
+  EXPECT_EQ(c.d.edge_share(0, 1), 0.0f);
+  std::vector<float> m(16, 0.0f);
+  for (std::size_t i = 0; i < 4; ++i)
+    for (std::size_t j = 0; j < 4; ++j) m[i * 4 + j] = i == j ? 0.0f : c.d.distance(i, j);
+  const std::span<const float> done = c.d.complete(m, 0xF);
+  ASSERT_NE(done.data(), m.data());
+  EXPECT_NEAR(done[0 * 4 + 3], 15.0f, 1e-4f);  // its path, longer than its 9.2
+  EXPECT_NEAR(done[0 * 4 + 2], 10.0f, 1e-4f);  // a lower bound too, now: 5 + 5
+  EXPECT_NEAR(done[1 * 4 + 3], 10.0f, 1e-4f);
+  EXPECT_NEAR(done[0 * 4 + 1], 5.0f, 1e-4f);
+  EXPECT_EQ(c.d.raised_count(), 3U);
+  EXPECT_EQ(c.d.completed_count(), 0U);
+  EXPECT_TRUE(c.d.larger_than_lags());
+
+  // Hysteresis: 0-3 falls to about 45 % at the edge (under kCensoredShare, over
+  // kCensoredRelease): still a body larger than T; under 40 %: measured again.
+  for (int k = 0; k < 90; ++k) c.d.fold(0, 3, edge(9.0f, k % 10 < 3));
+  EXPECT_GT(c.d.edge_share(0, 3), kCensoredRelease);
+  EXPECT_LT(c.d.edge_share(0, 3), kCensoredShare);
+  EXPECT_NE(c.d.complete(m, 0xF).data(), m.data());
+  EXPECT_TRUE(c.d.larger_than_lags());
+  for (int k = 0; k < 200; ++k) c.d.fold(0, 3, edge(9.0f, k % 10 < 1));
+  EXPECT_LT(c.d.edge_share(0, 3), kCensoredRelease);
+  EXPECT_EQ(c.d.complete(m, 0xF).data(), m.data());
+  EXPECT_FALSE(c.d.larger_than_lags());
+
+  // Without the censored pair (0-3 mostly inside), edge-heavy pairs are measurements:
+  // the input itself, as before this rule (a ring the size of T, I-a).
+  Distances ring(4, rate);
+  for (int k = 0; k < 100; ++k) {
+    ring.d.fold(0, 1, edge(5.0f, false));
+    ring.d.fold(1, 2, edge(5.0f, false));
+    ring.d.fold(2, 3, edge(5.0f, false));
+    ring.d.fold(0, 2, edge(9.0f, k % 5 == 0));
+    ring.d.fold(1, 3, edge(9.0f, k % 5 == 0));
+    ring.d.fold(0, 3, edge(9.0f, k % 5 < 2));  // 40 %: under kCensoredShare
+  }
+  EXPECT_EQ(ring.d.complete(m, 0xF).data(), m.data());
+  // Too little weight yet (a few evaluations are noise): not censored either.
+  Distances early(4, rate);
+  for (const auto& p : {std::pair{0, 1}, {1, 2}, {2, 3}, {0, 2}, {1, 3}}) {
+    early.d.fold(static_cast<std::size_t>(p.first), static_cast<std::size_t>(p.second), edge(5.0f, false));
+  }
+  early.d.fold(0, 3, edge(10.0f, true));
+  EXPECT_GT(early.d.edge_share(0, 3), 0.99f);
+  EXPECT_EQ(early.d.complete(m, 0xF).data(), m.data());
+  // A size complete() cannot mask is refused.
+  Distances big(2, rate);
+  EXPECT_FALSE(big.d.init(65, rate, big.arena));
+}
+
 // The estimator with TdoaRule::confident: known delays give D_ij = |delay_i - delay_j|
 // in lag samples (no start-up scale), the raw TDOA keeps eq. 3's sign, and a dead sensor
 // stays out of the map without its pairs being given distances in F-hat.

@@ -172,6 +172,30 @@ TEST(PaperScenarios, IaFastRotationAmbiguousPeaksPaperCollapsesRobustMaps) {
   EXPECT_LE(robust, 0.01);
 }
 
+// Partial data (issue 7): a rigid two-segment body 11 cm long whose far pairs are
+// beyond the T = 20 lags (about 5 cm at 4 cm/s; host_sim/scenarios/partial_pair.toml).
+// Eq. 7 saturates them at T and the paper's map folds the body (about 0.7); ours takes
+// the pairs mostly at the lag edge as lower bounds and completes them through the
+// graph of the measured ones (dsp/path_completion.hpp).
+TEST(PaperScenarios, PartialDataLongBodyPaperSaturatesRobustCompletes) {
+  double paper = 0.0;
+  double robust = 0.0;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    host_sim::Scenario s = host_sim::load_scenario("partial_pair");
+    s.steps = 8000;
+    s.method.variant = host_sim::MethodVariant::paper;
+    const double p = procrustes_at(run(s, seed), 8000);
+    s.method.variant = host_sim::MethodVariant::robust;
+    const double r = procrustes_at(run(s, seed), 8000);
+    std::printf("partial_pair seed %llu, 8000 steps: procrustes paper %.4f robust %.4f\n",
+                static_cast<unsigned long long>(seed), p, r);
+    paper += p / 3.0;
+    robust += r / 3.0;
+  }
+  EXPECT_GT(paper, 0.5);
+  EXPECT_LE(robust, 0.3);
+}
+
 TEST(PaperScenarios, IbQuadrupedHeadIn3dWithinPointTwentyFiveBy10000Steps) {
   const Outcome o = run("ib_walk", 10000, 1);
   const double e = procrustes_at(o, 10000);

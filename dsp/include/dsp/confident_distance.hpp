@@ -53,12 +53,23 @@
 #include "dsp/arena.hpp"
 #include "dsp/estimator_config.hpp"
 #include "dsp/lag_covariance.hpp"
+#include "dsp/path_completion.hpp"
 
 namespace bodyschema::dsp {
 
 inline constexpr float kAmbiguityRatio = 0.98f;   ///< a second peak this high: ambiguous
 inline constexpr float kAmbiguityDip = 0.1f;      ///< R must dip this much between peaks
 inline constexpr float kAmbiguityWeight = 0.25f;  ///< confidence factor of ambiguous ones
+/// A pair whose confidence-weighted share of peaks at d = +-T reaches this is censored:
+/// its delay is mostly beyond T (the body is larger than T spans), and complete() then
+/// treats as lower bounds every pair with at least kPathShare of its weight at the edge.
+inline constexpr float kCensoredShare = 0.5f;
+inline constexpr float kPathShare = 0.1f;
+/// ... counted only once the pair's weight W_ij reaches this many times lambda (the
+/// weight of that many evaluations of confidence 1).
+inline constexpr float kCensoredEvidence = 20.0f;
+/// Once censored, the body counts as larger than T until no pair's share reaches this.
+inline constexpr float kCensoredRelease = 0.4f;
 
 struct PeakAssessment {
   std::size_t index = 0;    ///< index (d + T) of the chosen peak into R
@@ -82,6 +93,7 @@ struct ConfidentTdoa {
   float confidence = 0.0f;      ///< c in [0, 1]; 0: no evidence (also for bad input)
   std::int16_t lag = 0;         ///< d of the chosen peak (sign as eq. 3)
   bool ambiguous = false;
+  bool at_edge = false;         ///< the chosen peak is at d = +-T: the delay may be longer
 };
 
 /// The rule above for one evaluation: `r` its curve R(d) at index d + T (at least
@@ -92,7 +104,8 @@ ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std:
 class ConfidentDistance {
  public:
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
-    return 2 * arena_bytes<float>(pair_count(sensors)) + arena_bytes<float>(sensors * sensors);
+    return 3 * arena_bytes<float>(pair_count(sensors)) +
+           arena_bytes<PairEvidence>(pair_count(sensors)) + path_completion_bytes(sensors);
   }
 
   bool init(std::size_t sensors, float learning_rate, Arena& arena);
@@ -108,16 +121,28 @@ class ConfidentDistance {
     return weight_[index(i, j)];
   }
 
-  /// The matrix MDS should read: `distances` itself (n x n, symmetric) when every pair
-  /// of sensors in `included` (bit k: sensor k is in the map) has evidence or none has;
-  /// otherwise a copy in the scratch where those pairs without evidence hold the
-  /// shortest path through the ones with evidence (or the largest distance when no path
-  /// exists). `distances` is never written.
+  /// The confidence-weighted share of the pair's evaluations whose peak was at d = +-T
+  /// (0 without evidence).
+  [[nodiscard]] float edge_share(std::size_t i, std::size_t j) const;
+
+  /// The matrix MDS should read. `distances` itself (n x n, symmetric) when, among the
+  /// sensors in `included` (bit k: sensor k is in the map), every pair has evidence and
+  /// none is censored (edge_share >= kCensoredShare), or no pair has evidence. Otherwise
+  /// a copy in the scratch completed by complete_through_paths()
+  /// (dsp/path_completion.hpp): a pair without evidence takes the shortest path through
+  /// the measured pairs (the largest distance when none exists); once some pair is
+  /// censored, every pair with edge_share >= kPathShare is a lower bound (the larger of
+  /// its path and its own value) and only the others are steps of paths. `distances` is
+  /// never written.
   std::span<const float> complete(std::span<const float> distances, std::uint64_t included);
 
   /// Evaluations whose curve was ambiguous, and pair distances completed, so far.
   [[nodiscard]] std::uint64_t ambiguous_count() const { return ambiguous_; }
   [[nodiscard]] std::uint64_t completed_count() const { return completed_; }
+  /// Censored pair distances raised to their path, summed over MDS updates.
+  [[nodiscard]] std::uint64_t raised_count() const { return raised_; }
+  /// The last complete() found the body larger than T spans (some pair censored).
+  [[nodiscard]] bool larger_than_lags() const { return larger_than_lags_; }
 
  private:
   [[nodiscard]] static std::size_t index(std::size_t i, std::size_t j) {
@@ -126,10 +151,14 @@ class ConfidentDistance {
 
   std::span<float> sum_{};
   std::span<float> weight_{};
+  std::span<float> edge_{};
+  std::span<PairEvidence> evidence_{};
   std::span<float> path_{};
   std::uint64_t ambiguous_ = 0;
   std::uint64_t completed_ = 0;
+  std::uint64_t raised_ = 0;
   std::size_t n_ = 0;
+  bool larger_than_lags_ = false;
   float rate_ = 0.0f;
 };
 
