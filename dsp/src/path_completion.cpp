@@ -15,29 +15,32 @@ Status complete_through_paths(std::span<const float> distances,
   const auto in_map = [included](std::size_t k) { return ((included >> k) & 1U) != 0; };
   constexpr float kNone = 3.0e38f;
   float largest = 0.0f;
+  // Pairs with a sensor outside the map start (and stay) at kNone, so they relax
+  // nothing and the inner loop needs no test: a plain min of sums, which vectorises.
   for (std::size_t i = 0; i < n; ++i) {
     out[i * n + i] = 0.0f;
     for (std::size_t j = i + 1; j < n; ++j) {
       const bool relax = in_map(i) && in_map(j);
       const bool measured = evidence[pair_index(i, j)] == PairEvidence::measured;
       const float d = distances[i * n + j];
-      const float start = !relax || measured ? d : kNone;
+      const float start = relax && measured ? d : kNone;
       if (relax && measured) largest = d > largest ? d : largest;
       out[i * n + j] = start;
       out[j * n + i] = start;
     }
   }
-  // Shortest paths through the sensors in the map only, over the measured pairs.
+  // Shortest paths through the sensors in the map only, over the measured pairs
+  // (Floyd-Warshall; kNone + kNone is +inf, which compares as it should).
   for (std::size_t k = 0; k < n; ++k) {
     if (!in_map(k)) continue;
+    const float* through = out.data() + k * n;
     for (std::size_t i = 0; i < n; ++i) {
-      if (!in_map(i) || i == k) continue;
       const float ik = out[i * n + k];
-      if (ik >= kNone) continue;
+      if (i == k || ik >= kNone) continue;
+      float* row = out.data() + i * n;
       for (std::size_t j = 0; j < n; ++j) {
-        if (!in_map(j)) continue;
-        const float via = ik + out[k * n + j];
-        if (via < out[i * n + j]) out[i * n + j] = via;
+        const float via = ik + through[j];
+        row[j] = via < row[j] ? via : row[j];
       }
     }
   }

@@ -1,6 +1,7 @@
 // Scenario files: the shipped ones load with the paper's parameters, and a malformed
 // file gives an error naming the file, the line and the key.
 #include "host_sim/scenario.hpp"
+#include "host_sim/simulated_source.hpp"
 
 #include <gtest/gtest.h>
 
@@ -49,6 +50,26 @@ TEST(ScenarioFiles, AllFiveShipAndAreListed) {
     EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
     EXPECT_NO_THROW((void)load_scenario(name)) << name;
   }
+}
+
+// Partial data (issue 7): the rigid two-segment body with upward sensors, at a T that
+// spans under half of it (the numbers its header explains).
+TEST(ScenarioFiles, PartialPairIsARigidLongBodyBeyondItsLagRange) {
+  const std::vector<std::string> names = list_scenarios();
+  EXPECT_NE(std::find(names.begin(), names.end(), "partial_pair"), names.end());
+  const Scenario s = load_scenario("partial_pair");
+  EXPECT_EQ(s.robot, RobotType::khepera_pair);
+  EXPECT_EQ(s.sensor_count(), 24);
+  ASSERT_EQ(s.pair.phases.size(), 1U);
+  EXPECT_EQ(s.pair.phases.front().coupling, Coupling::rigid);
+  EXPECT_DOUBLE_EQ(s.khepera.sensor_tilt_rad, deg_to_rad(90.0));
+  EXPECT_EQ(s.method.max_lag, 20);
+  // Body length (two diameters) against what [-T, T] spans at the cruise speed.
+  const double length_m = s.pair.joint_distance_m + 2.0 * s.khepera.radius_m;
+  const double span_m = s.method.max_lag * s.motion.avoid.cruise_speed_mps * 1e-6 * s.step_us;
+  EXPECT_GT(length_m, 2.0 * span_m);
+  // One body: one cluster throughout.
+  EXPECT_EQ(SimulatedSource(s, 1).partition_at(5000).cluster_count, 1U);
 }
 
 TEST(ScenarioFiles, ExperimentIaMatchesTable1) {
