@@ -42,8 +42,15 @@
 // Measured (docs/REPRODUCTION.md, 10 seeds): I-a (a) at 1.2 rad/s, where the paper's
 // rule collapses (Procrustes 1.00), 0.0002; I-a (c) 0.115 at 8,000 steps against 0.120.
 //
-// Memory: 2 floats per pair and an n x n scratch (with the object: 1,216 B at I-a). Cost: O(2T + 1) per assessment, O(1)
-// per update, O(n^3) per completion (only when some pair has no distance).
+// Partial data (a body larger than T spans): the share of each pair's weight whose peak
+// sat at d = +-T is kept too; once some pair has most of it there, the pairs with
+// kPathShare or more are lower bounds and complete() raises them to the shortest path
+// over the others (dsp/path_completion.hpp; docs/DESIGN.md, "partial data").
+//
+// Memory: 3 floats and 1 byte per pair and an n x n scratch (with the object: 1,664 B
+// at I-a, 42,720 B at n = 64). Cost: O(2T + 1) per assessment, O(1) per update, O(n^2)
+// per completion, plus O(n^3) when some pair has no distance or the body is larger
+// than T. Not for an interrupt.
 #pragma once
 
 #include <cstddef>

@@ -33,8 +33,9 @@ enum class TdoaRule : std::uint8_t {
   /// argmax alike.
   paper_argmax,
   /// Weighted by confidence, ambiguous peaks resolved to the short way round, sub-sample
-  /// peaks, pairs with no evidence completed through the others (ConfidentDistance,
-  /// dsp/confident_distance.hpp); 2 floats per pair and an n x n scratch.
+  /// peaks, pairs with no evidence, and far pairs of a body larger than T, completed
+  /// through the others (ConfidentDistance, dsp/confident_distance.hpp); 3 floats and 1
+  /// byte per pair and an n x n scratch.
   confident,
 };
 
