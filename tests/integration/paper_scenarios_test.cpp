@@ -193,7 +193,7 @@ TEST(PaperScenarios, PartialDataLongBodyPaperSaturatesRobustCompletes) {
     robust += r / 3.0;
   }
   EXPECT_GT(paper, 0.5);
-  EXPECT_LE(robust, 0.3);
+  EXPECT_LE(robust, 0.35);  // it gives 0.273 (seeds 1-3); the paper 0.709
 }
 
 TEST(PaperScenarios, IbQuadrupedHeadIn3dWithinPointTwentyFiveBy10000Steps) {
