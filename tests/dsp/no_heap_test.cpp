@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "dsp/body_schema_estimator.hpp"
+#include "dsp/confident_distance.hpp"
 #include "support/allocation_counter.hpp"
 #include "support/signals.hpp"
 
@@ -19,6 +20,36 @@ TEST(NoHeap, CounterSeesAllocations) {
   void* q = std::malloc(16);
   std::free(q);
   EXPECT_GE(scope.allocations(), 2U);
+}
+
+// The partial-data completion (a body larger than T): folds, the switch and the paths.
+TEST(NoHeap, CensoredPairsCompletedThroughPathsAllocateNothing) {
+  constexpr std::size_t n = 24;
+  std::vector<std::byte> mem(ConfidentDistance::required_bytes(n) + kArenaAlignment);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(kArenaAlignment, ConfidentDistance::required_bytes(n), p, space);
+  Arena arena({static_cast<std::byte*>(p), ConfidentDistance::required_bytes(n)});
+  ConfidentDistance d;
+  ASSERT_TRUE(d.init(n, 0.01f, arena));
+  std::vector<float> m(n * n, 0.0f);
+  test::AllocationScope scope;
+  for (int k = 0; k < 200; ++k) {
+    for (std::size_t j = 1; j < n; ++j) {
+      for (std::size_t i = 0; i < j; ++i) {
+        ConfidentTdoa t;
+        t.confidence = 0.5f;
+        t.at_edge = j - i > 3 && k % 4 != 0;  // far pairs mostly at the edge
+        t.magnitude_lags = t.at_edge ? 20.0f : 5.0f * static_cast<float>(j - i);
+        m[i * n + j] = m[j * n + i] = d.fold(i, j, t);
+      }
+    }
+  }
+  const std::span<const float> done = d.complete(m, (std::uint64_t{1} << n) - 1U);
+  EXPECT_EQ(scope.allocations(), 0U);
+  EXPECT_TRUE(d.larger_than_lags());
+  EXPECT_NE(done.data(), m.data());
+  EXPECT_GT(d.raised_count(), 0U);
 }
 
 class NoHeapSteadyState : public ::testing::TestWithParam<EstimatorConfig> {};
