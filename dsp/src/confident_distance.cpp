@@ -206,10 +206,10 @@ std::span<const float> ConfidentDistance::complete(std::span<const float> distan
   // full-confidence evaluations is censored (edge share >= kCensoredShare), and stays
   // so while some pair's share is at least kCensoredRelease (hysteresis: near the
   // boundary the largest share wanders about 0.5). Until then every pair with evidence
-  // is taken as measured (a ring the size of T, I-a, never gets there, and its
-  // saturated far pairs measured better than paths along the rim); while it is, a pair
-  // with even kPathShare of its weight at the edge is a lower bound, and only the pairs
-  // below that are steps of a path.
+  // is taken as measured (I-a (b) and (c), a ring about the size of T, get there only
+  // briefly before 2,000 steps: their saturated far pairs measured better than paths
+  // along the rim); while it is, a pair with even kPathShare of its weight at the edge
+  // is a lower bound, and only the pairs below that are steps of a path.
   std::size_t pairs = 0;
   std::size_t missing = 0;
   bool censored = false;
@@ -232,9 +232,12 @@ std::span<const float> ConfidentDistance::complete(std::span<const float> distan
   if (missing == pairs || (missing == 0 && !larger_than_lags_)) return distances;
   const float share = larger_than_lags_ ? kPathShare : 2.0f;  // 2: no pair is a bound
   for (std::size_t k = 0; k < pair_count(n); ++k) {
-    evidence_[k] = !(weight_[k] > 0.0f)       ? PairEvidence::none
-                   : edge_[k] >= share * weight_[k] ? PairEvidence::lower_bound
+    if (!(weight_[k] > 0.0f)) {
+      evidence_[k] = PairEvidence::none;
+    } else {
+      evidence_[k] = edge_[k] >= share * weight_[k] ? PairEvidence::lower_bound
                                                      : PairEvidence::measured;
+    }
   }
   PathCompletionCounts counts;
   if (complete_through_paths(distances, evidence_, n, included, path_, counts) != Status::ok) {

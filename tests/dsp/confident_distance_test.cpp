@@ -324,7 +324,7 @@ TEST(ConfidentDistance, ACensoredPairTurnsEdgeHeavyPairsIntoLowerBounds) {
   EXPECT_FALSE(c.d.larger_than_lags());
 
   // Without the censored pair (0-3 mostly inside), edge-heavy pairs are measurements:
-  // the input itself, as before this rule (a ring the size of T, I-a).
+  // the input itself, as before this rule (I-a, a ring about the size of T).
   Distances ring(4, rate);
   for (int k = 0; k < 100; ++k) {
     ring.d.fold(0, 1, edge(5.0f, false));
