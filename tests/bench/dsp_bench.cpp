@@ -7,8 +7,8 @@
 // BM_Incremental/<shape>/<cache>/<method>: cache 1 turns on EstimatorConfig::window_cache
 // (more memory, identical results); method 0 is the paper's, 1 the host programs' robust
 // default, 2 the paper's with confident TDOAs. The closing table needs BM_BatchEveryTen
-// in the run (it is the ratios' denominator). The closing table divides the batch per-sample time by the
-// incremental ones (medians when repetitions are asked for).
+// in the run (it is the ratios' denominator). The closing table divides the batch
+// per-sample CPU time by the incremental ones (medians when repetitions are asked for).
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -147,7 +147,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const std::string args = r.run_name.args;  // "shape" or "shape/cache/method"
       int shape = 0, cache = 0, method = 0;
       std::sscanf(args.c_str(), "%d/%d/%d", &shape, &cache, &method);
-      const double us = r.GetAdjustedRealTime();  // microseconds per iteration
+      // CPU time, microseconds per iteration: on a shared machine wall time also counts
+      // the time other processes had the core.
+      const double us = r.GetAdjustedCPUTime();
       if (name == "BM_Incremental") incremental_[{shape, cache, method}] = us;
       if (name == "BM_BatchEveryTen") batch_[shape] = us / 10.0;
     }

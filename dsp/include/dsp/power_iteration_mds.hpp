@@ -16,7 +16,7 @@
 // Plain loops in a fixed order, not Eigen: the host and the Cortex-M4 must produce the
 // same floats, and a vectorised library product would sum in a different order.
 //
-// Memory: (n^2 + 2 n kMaxDims + 2 n) floats, and on x86-64 hosts a copy of B by columns
+// Memory: (n^2 + 2 n kMaxDims + 2 n) floats, and on x86-64 hosts, from 16 sensors on, a copy of B by columns
 // (n rows of n rounded up to 8: kColumnCopy), which lets the product B v run 8 rows at a
 // time with each row's sum still taken in increasing j (the same floats). Cost: O(n^2)
 // for B plus O(n^2 k iterations) per update. Not interrupt-safe.
@@ -39,9 +39,11 @@ inline constexpr bool kColumnCopy = false;
 
 class PowerIterationMds {
  public:
+  static constexpr std::size_t kColumnCopyFrom = 16;
   /// Floats per column of the column copy (n rounded up to 8; 0 without the copy).
+  /// (Below kColumnCopyFrom sensors the row-wise product is as fast: no copy.)
   [[nodiscard]] static constexpr std::size_t column_stride(std::size_t sensors) {
-    return kColumnCopy ? (sensors + 7) / 8 * 8 : 0;
+    return kColumnCopy && sensors >= kColumnCopyFrom ? (sensors + 7) / 8 * 8 : 0;
   }
 
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
