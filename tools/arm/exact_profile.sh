@@ -56,19 +56,15 @@ count "$many" "$work/many" "$@"
 grep -h "bench:" "$work/many.out" | sed 's/^bodyschema mps2-an386: //'
 
 python3 - "$image" "$work/few" "$work/many" "$((many - few))" "${TOP:-30}" <<'EOF'
-import bisect, subprocess, sys
+import bisect, sys
 image, few, many, pushes, top = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4]), int(sys.argv[5])
 def load(path):
     with open(path) as f:
         return {int(a, 16): int(n) for a, n in (line.split() for line in f)}
 a, b = load(few), load(many)
-syms = []
-for line in subprocess.run(["arm-none-eabi-nm", "-C", "-S", "--defined-only", image],
-                           capture_output=True, text=True, check=True).stdout.splitlines():
-    parts = line.split(" ", 3)
-    if len(parts) == 4 and parts[2] in "tTwW":
-        syms.append((int(parts[0], 16) & ~1, int(parts[1], 16), parts[3]))
-syms.sort()
+sys.path.insert(0, "tools/arm")  # run from the repository root (cd above)
+from arm_symbols import function_symbols
+syms = function_symbols(image)
 starts = [s[0] for s in syms]
 per = {}
 for address in set(a) | set(b):

@@ -22,15 +22,11 @@ tools/arm/qemu-run.sh "$image" --icount --timeout 600 -- profile "$@" >"$out"
 grep -E "^bodyschema mps2-an386: (profile|phase)" "$out" | sed 's/^bodyschema mps2-an386: //'
 
 python3 - "$image" "$out" <<'EOF'
-import bisect, subprocess, sys
+import bisect, sys
 image, log = sys.argv[1], sys.argv[2]
-syms = []
-for line in subprocess.run(["arm-none-eabi-nm", "-C", "-S", "--defined-only", image],
-                           capture_output=True, text=True, check=True).stdout.splitlines():
-    parts = line.split(" ", 3)
-    if len(parts) == 4 and parts[2] in "tTwW":
-        syms.append((int(parts[0], 16) & ~1, int(parts[1], 16), parts[3]))
-syms.sort()
+sys.path.insert(0, "tools/arm")  # run from the repository root (cd above)
+from arm_symbols import function_symbols
+syms = function_symbols(image)
 starts = [s[0] for s in syms]
 counts, total = {}, 0
 for line in open(log):
