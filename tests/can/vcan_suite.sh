@@ -130,8 +130,11 @@ why=""
 [[ -z "$why" ]] && pass lost_and_malformed_frames || fail lost_and_malformed_frames "$why"
 
 # ---------------------------------------------------------------------------------
-# D. The interface goes down and up, then is deleted and re-created, mid-stream.
-timeout 90 "$FW" --iface vcan0 --params ia_avoid --idle-exit-ms 2000 --summary down.sum 2> down.err &
+# D. The interface goes down and up, then is deleted and re-created, mid-stream. The
+# firmware waits 5 s without frames before it ends: on a loaded machine the user-mode
+# kernel can stall for seconds around the re-creation, and an earlier exit would drop
+# the stream's last instants (seen as "996 samples, expected 1000" at load 6).
+timeout 90 "$FW" --iface vcan0 --params ia_avoid --idle-exit-ms 5000 --summary down.sum 2> down.err &
 fw=$!
 sleep 0.4
 # Slower than the other checks: user-mode Linux runs the node and the firmware on one
