@@ -663,9 +663,11 @@ __attribute__((target("avx2"), always_inline)) inline unsigned hits8_avx2(
 }
 
 // The lag nearest the centre c = (lags - 1) / 2 whose R equals `peak`, the lower one on
-// a tie, scanned outward from the centre
-// in rings of 8 distances: c - d - 7 .. c - d below and c + d .. c + d + 7 above. A hit
-// in one ring is nearer than anything in a later ring, so the scan stops at the first.
+// a tie, scanned outward from the centre in rings of 8 distances: c - d - 7 .. c - d
+// below and c + d .. c + d + 7 above. A hit in one ring is nearer than anything in a
+// later ring, so the scan stops at the first. (nearest_equal_avx512 is the same scan
+// with 16-lane masked compares; kept as two functions because each needs its own
+// target attribute and load intrinsics.)
 __attribute__((target("avx2"))) inline std::size_t nearest_equal_avx2(const float* r,
                                                                      std::size_t lags,
                                                                      float peak) {
@@ -755,10 +757,10 @@ __attribute__((target(BODYSCHEMA_AVX512), always_inline)) inline __m256 curve8_e
 }
 
 // The lag nearest the centre c = (lags - 1) / 2 whose R equals `peak`, the lower one on
-// a tie. Scanned outward from the centre
-// in rings of 16 distances, c - 16k - 15 .. c - 16k below and c + 16k .. c + 16k + 15
-// above: a hit in ring k is nearer than anything in a later ring, so the scan stops at
-// the first ring with one (the peak is usually within a few rings of the centre).
+// a tie. Scanned outward from the centre in rings of 16 distances, c - 16k - 15 .. c - 16k
+// below and c + 16k .. c + 16k + 15 above: a hit in ring k is nearer than anything in a
+// later ring, so the scan stops at the first ring with one (the peak is usually within a
+// few rings of the centre).
 __attribute__((target(BODYSCHEMA_AVX512))) inline std::size_t nearest_equal_avx512(
     const float* r, std::size_t lags, float peak) {
   const __m512 p = _mm512_set1_ps(peak);

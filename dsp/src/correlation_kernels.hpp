@@ -58,7 +58,4 @@ CurvePeak curve_scalar(const CurveInput& in, float* r);
 /// The fastest variant this processor runs (selected once, then cached).
 [[nodiscard]] CurveKernel curve_kernel();
 
-/// Largest 2T + 1 a configuration can have, for stack bitmaps.
-inline constexpr std::size_t kMaxLags = lag_count(kMaxLag);
-
 }  // namespace bodyschema::dsp::detail

@@ -337,7 +337,7 @@ __attribute__((target("avx2"))) void multiply_columns_avx2(const float* columns,
 
 void PowerIterationMds::copy_columns() {
   const std::size_t stride = column_stride(n_);
-  if (!kColumnCopy || columns_.empty()) return;
+  if (!kColumnCopy || !use_columns_) return;
   // In 8 x 8 tiles, so that both sides stay in a few cache lines; rows past n are 0.
   for (std::size_t jb = 0; jb < n_; jb += 8) {
     const std::size_t j_end = jb + 8 < n_ ? jb + 8 : n_;
@@ -354,7 +354,7 @@ void PowerIterationMds::copy_columns() {
 
 void PowerIterationMds::product(const float* v, float* y) const {
 #if defined(__x86_64__)
-  if (kColumnCopy && !columns_.empty() && detail::detected_isa() >= detail::Isa::avx2) {
+  if (kColumnCopy && use_columns_) {
     multiply_columns_avx2(columns_.data(), column_stride(n_), v, n_, y);
     return;
   }
@@ -375,6 +375,11 @@ bool PowerIterationMds::init(std::size_t sensors, std::size_t dims, Arena& arena
   n_ = sensors;
   dims_ = dims;
   has_solution_ = false;
+#if defined(__x86_64__)
+  use_columns_ = !columns_.empty() && detail::detected_isa() >= detail::Isa::avx2;
+#else
+  use_columns_ = false;
+#endif
   return true;
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <memory>
 #include <set>
@@ -128,6 +129,48 @@ TEST(BodySchemaEstimator, EveryPairIsEvaluatedOncePerRound) {
   for (std::uint64_t u = first_ready; u < 2000; ++u)
     if (u % 10 == 9 && u + 2 < 2000) ++finished;
   EXPECT_EQ(est.counters().mds_updates, finished);
+}
+
+TEST(BodySchemaEstimator, WindowCacheChangesNoBitOfTheMap) {
+  // EstimatorConfig::window_cache trades memory for speed; distances, similarities and
+  // positions must be the same floats with and without it, for every method.
+  for (const std::size_t n : {12U, 17U}) {
+    for (const Method method : {Method::paper, Method::robust}) {
+      EstimatorConfig c;
+      c.sensor_count = n;
+      c.window = 30;
+      c.max_lag = 12;
+      apply_method(c, method);
+      EstimatorConfig cached = c;
+      cached.window_cache = true;
+      std::vector<std::byte> mem_a(BodySchemaEstimator::required_bytes(c) + 64);
+      std::vector<std::byte> mem_b(BodySchemaEstimator::required_bytes(cached) + 64);
+      BodySchemaEstimator a, b;
+      ASSERT_EQ(a.init(c, aligned(mem_a, BodySchemaEstimator::required_bytes(c))), Status::ok);
+      ASSERT_EQ(b.init(cached, aligned(mem_b, BodySchemaEstimator::required_bytes(cached))),
+                Status::ok);
+      const auto noise = test::band_limited_noise(3000, 0.8, n);
+      std::vector<std::uint16_t> frame(n);
+      for (std::size_t s = 0; s < 3000; ++s) {
+        for (std::size_t k = 0; k < n; ++k) {
+          frame[k] = test::to_code(2048 + 600 * noise[(s + 2 * k) % 3000]);
+        }
+        a.push(frame);
+        b.push(frame);
+      }
+      ASSERT_GT(a.counters().mds_updates, 0U);
+      const auto same = [](std::span<const float> x, std::span<const float> y) {
+        if (x.size() != y.size()) return false;
+        for (std::size_t k = 0; k < x.size(); ++k) {
+          if (std::bit_cast<std::uint32_t>(x[k]) != std::bit_cast<std::uint32_t>(y[k])) return false;
+        }
+        return true;
+      };
+      EXPECT_TRUE(same(a.distances(), b.distances())) << "n " << n;
+      EXPECT_TRUE(same(a.similarities(), b.similarities())) << "n " << n;
+      EXPECT_TRUE(same(a.positions(), b.positions())) << "n " << n;
+    }
+  }
 }
 
 TEST(BodySchemaEstimator, DelayedSignalsGiveALineLayoutInOrder) {

@@ -110,5 +110,41 @@ TEST(CorrelationKernels, EveryVariantThisMachineRunsMatchesScalarAndTheTieRule) 
 #endif
 }
 
+TEST(CorrelationKernels, EqualPeaksAtEveryDistanceFromTheCentreTakeTheNearestLowerOne) {
+  // Two equal maxima at every pair of distances (d below, d or d + 1 above the centre),
+  // on curves of positive and of negative values: every ring of the outward scan, ties
+  // across a ring's edge and the shortened rings at the ends are exercised.
+  std::size_t cases = 0;
+  for (Isa isa : {Isa::sse2, Isa::avx2, Isa::avx512, Isa::armv7em}) {
+    const CurveKernel kernel = curve_kernel_for(isa);
+    if (kernel == nullptr) continue;
+    for (std::size_t t : {1U, 7U, 8U, 9U, 15U, 16U, 17U, 90U, 200U}) {
+      const std::size_t lags = 2 * t + 1;
+      for (std::int32_t base : {-900, 100}) {  // every R negative, or positive
+        for (std::size_t below = 0; below <= t; ++below) {
+          for (std::size_t extra : {0U, 1U}) {
+            const std::size_t above = below + extra;
+            if (above > t) continue;
+            std::mt19937 rng(static_cast<unsigned>(t * 1000 + below));
+            Curve c = make_curve(rng, lags, 1, true);  // constant partner statistics
+            for (std::size_t l = 0; l < lags; ++l) c.sums[l] = base;
+            c.sums[t - below] = c.sums[t + above] = base + 500;  // the two maxima
+            c.in.reference_sum = 0;                             // R follows P
+            std::vector<float> r(c.sums.size(), 0.0f);
+            std::vector<float> want(c.sums.size(), 0.0f);
+            const CurvePeak g = kernel(c.in, r.data());
+            const CurvePeak w = curve_scalar(c.in, want.data());
+            ASSERT_EQ(g.lag, t - below) << isa_name(isa) << " T=" << t << " below=" << below
+                                        << " above=" << above << " base=" << base;
+            ASSERT_EQ(w.lag, g.lag);
+            ++cases;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(cases, 1000U);
+}
+
 }  // namespace
 }  // namespace bodyschema::dsp::detail

@@ -157,8 +157,9 @@ TEST(PowerIterationMds, WarmStartKeepsOrientationAcrossUpdates) {
 }
 
 TEST(PowerIterationMds, UpdateInStepsEqualsUpdateAtOnce) {
-  // The estimator spreads an update over samples; the numbers must not change.
-  const std::size_t n = 12;
+  // The estimator spreads an update over samples; the numbers must not change (n = 17
+  // and 24 take the column product on x86-64 hosts).
+  for (const std::size_t n : {12U, 17U, 24U}) {
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-30.0, 30.0);
   std::vector<double> xyz(3 * n);
@@ -177,7 +178,40 @@ TEST(PowerIterationMds, UpdateInStepsEqualsUpdateAtOnce) {
     in_steps.mds.finish_update();
     for (std::size_t k = 0; k < 3 * n; ++k) {
       ASSERT_EQ(std::bit_cast<std::uint32_t>(in_steps.mds.positions()[k]),
-                std::bit_cast<std::uint32_t>(at_once.mds.positions()[k])) << k;
+                std::bit_cast<std::uint32_t>(at_once.mds.positions()[k])) << "n " << n << " " << k;
+    }
+  }
+  }
+}
+
+TEST(PowerIterationMds, ColumnProductGivesTheRowProductsFloats) {
+  // Where B is also kept by columns (x86-64, 16 sensors or more) the product runs 8 rows
+  // a vector; it must give the row-wise product's floats, so that the host's map stays
+  // bit-identical to the Cortex-M4's. Several rounds, warm-started, some sensors excluded.
+  for (const std::size_t n : {16U, 17U, 23U, 24U, 40U, 64U}) {
+    std::mt19937_64 rng(n);
+    std::uniform_real_distribution<double> u(-30.0, 30.0);
+    std::vector<double> xyz(3 * n);
+    for (auto& v : xyz) v = u(rng);
+    OwnedMds columns(n, 3), rows(n, 3);
+    rows.mds.set_column_product(false);
+    for (int round = 0; round < 6; ++round) {
+      for (auto& v : xyz) v += 0.1 * u(rng) / 30.0;
+      std::vector<float> d = distances_of(xyz, n, 3);
+      d[1] += 3.0f;  // not quite Euclidean
+      d[n] += 3.0f;
+      if (round >= 3) {
+        const std::uint64_t mask = ~(std::uint64_t{1} << 5);
+        columns.mds.set_included(mask);
+        rows.mds.set_included(mask);
+      }
+      columns.mds.update(d, 4);
+      rows.mds.update(d, 4);
+      for (std::size_t k = 0; k < 3 * n; ++k) {
+        ASSERT_EQ(std::bit_cast<std::uint32_t>(columns.mds.positions()[k]),
+                  std::bit_cast<std::uint32_t>(rows.mds.positions()[k]))
+            << "n " << n << " round " << round << " " << k;
+      }
     }
   }
 }
@@ -185,7 +219,8 @@ TEST(PowerIterationMds, UpdateInStepsEqualsUpdateAtOnce) {
 TEST(PowerIterationMds, ExcludedSensorsDoNotMoveTheOthers) {
   // 10 sensors of a known layout plus 2 with garbage distances (a dead and a noisy
   // sensor): excluding the two gives the 10 the map MDS gives them alone.
-  const std::size_t n = 12, good = 10;
+  for (const std::size_t n : {12U, 17U, 24U}) {
+  const std::size_t good = n - 2;
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-30.0, 30.0);
   std::vector<double> xy(2 * n);
@@ -211,14 +246,15 @@ TEST(PowerIterationMds, ExcludedSensorsDoNotMoveTheOthers) {
     truth_kept.insert(truth_kept.end(), {xy[2 * i], xy[2 * i + 1]});
     kept.insert(kept.end(), {o.mds.positions()[2 * i], o.mds.positions()[2 * i + 1]});
   }
-  EXPECT_LT(procrustes(truth_kept, kept, good, 2), 1e-4);
+  EXPECT_LT(procrustes(truth_kept, kept, good, 2), 1e-4) << "n " << n;
   // Without the exclusion the same distances distort the good sensors' map.
   OwnedMds all(n, 2);
   all.mds.solve(d, 5000, 1e-7f);
   std::vector<float> all_kept;
   for (std::size_t i = 0; i < n; ++i)
     if (i != 3 && i != 7) all_kept.insert(all_kept.end(), {all.mds.positions()[2 * i], all.mds.positions()[2 * i + 1]});
-  EXPECT_GT(procrustes(truth_kept, all_kept, good, 2), 0.05);
+  EXPECT_GT(procrustes(truth_kept, all_kept, good, 2), 0.05) << "n " << n;
+  }
 }
 
 }  // namespace

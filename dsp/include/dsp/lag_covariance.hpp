@@ -26,10 +26,13 @@
 // for every sensor, the sums and 1 / sqrt(spread) of the window ending at the newest
 // sample to a ring of the last 2T + 1 (one square root per sensor and sample, each slot
 // stored twice so the last 2T + 1 are always contiguous); prepare_partner() then points
-// the partner window there instead of recomputing 2T + 1 windows and square roots. On AVX-512 hosts, a partner used by four or more pairs of a slice also gets K
-// copies of its samples shifted by 0 .. K - 1 words, so the kernel loads them aligned;
-// and push() packs each sensor's catch-up words once instead of once per pair.
-// Results are identical with and without it.
+// the partner window there instead of recomputing 2T + 1 windows and square roots. On
+// AVX-512 hosts, a partner used by four or more pairs of a slice also gets K copies of
+// its samples shifted by 0 .. K - 1 words, so the kernel loads them aligned. With the
+// cache push() packs each sensor's catch-up words once instead of once per pair (on
+// x86-64 it always does: kReferenceRing). Results are identical with and without it. On
+// the Cortex-M4F the cache's partner windows are not padded past 2T + 1, so its curve
+// kernel takes its chunked path there (the images run without the cache).
 //
 // Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
 // (w + 2T + K) 2 (not on the Cortex-M4F: kPartnerRaw) + (2T + K + 4) 4 + (Ls + 4) 16,
@@ -39,7 +42,8 @@
 // exact sums, inverse spreads, each slot twice) + K (2T + 16) 4 for the shifted rows
 // (77,504 B at n 12, w 60, T 90, K 10; 379,456 B at n 64).
 // required_bytes() is exact.
-// Cost: push O(n) (plus n square roots with the cache); prepare_partner O(w + 2T + K)
+// Cost: push O(n) (plus n square roots with the cache, and on x86-64 n more for the
+// reference inverse spreads); prepare_partner O(w + 2T + K)
 // (2T + 1 square roots without the cache); catch_up O((2T+1) K). Not interrupt-safe;
 // call from one thread.
 #pragma once
@@ -136,7 +140,9 @@ struct WindowStats {
 };
 
 /// The partner j of a pair, at the current reference instant: its packed history and,
-/// for every lag, the exact sums of its shifted window (eq. 1's C_jj(t, d)).
+/// for every lag, the exact sums of its shifted window (eq. 1's C_jj(t, d)). The spans
+/// point into LagCovariance's own buffers (with the window cache, into its rings): valid
+/// until the next push() or prepare_partner().
 struct PartnerWindow {
   std::size_t sensor = 0;
   std::int64_t reference = 0;        ///< t at which this was built

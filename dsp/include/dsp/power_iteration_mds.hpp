@@ -16,10 +16,11 @@
 // Plain loops in a fixed order, not Eigen: the host and the Cortex-M4 must produce the
 // same floats, and a vectorised library product would sum in a different order.
 //
-// Memory: (n^2 + 2 n kMaxDims + 2 n) floats, and on x86-64 hosts, from 16 sensors on, a copy of B by columns
-// (n rows of n rounded up to 8: kColumnCopy), which lets the product B v run 8 rows at a
-// time with each row's sum still taken in increasing j (the same floats). Cost: O(n^2)
-// for B plus O(n^2 k iterations) per update. Not interrupt-safe.
+// Memory: (n^2 + 2 n kMaxDims + 2 n) floats, and on x86-64 hosts, from 16 sensors on, a
+// copy of B by columns (n columns of column_stride(n) floats: kColumnCopy), which lets
+// the product B v run 8 rows at a time with each row's sum still taken in increasing j
+// (the same floats; used where the processor has AVX2). Cost: O(n^2) for B plus
+// O(n^2 k iterations) per update. Not interrupt-safe.
 #pragma once
 
 #include <cstddef>
@@ -65,13 +66,16 @@ class PowerIterationMds {
   /// solution until finish_update().
   void begin_update(std::span<const float> distances) {
     double_centre(distances);
-    if constexpr (kColumnCopy) copy_columns();
+    copy_columns();
   }
 
   /// Sensors to map: bit i set = sensor i is included (default all). Excluded sensors
   /// (faulty ones) get position 0 and do not affect the others: B is double-centred over
   /// the included ones only. Takes effect at the next (begin_)update or solve.
   void set_included(std::uint64_t mask) { included_ = mask; }
+  /// Tests: off takes the row-wise product B v even where the column copy exists (the
+  /// results are the same floats either way). Takes effect at the next (begin_)update.
+  void set_column_product(bool on) { use_columns_ = on && !columns_.empty(); }
   [[nodiscard]] std::uint64_t included_mask() const { return included_; }
   void update_vector(std::size_t k, std::size_t iterations) { iterate(k, iterations, 0.0f); }
   void finish_update() { finish(); }
@@ -124,6 +128,7 @@ class PowerIterationMds {
   std::size_t n_ = 0;
   std::size_t dims_ = 0;
   bool has_solution_ = false;
+  bool use_columns_ = false;  // the column copy exists and this processor runs its product
 };
 
 }  // namespace bodyschema::dsp
