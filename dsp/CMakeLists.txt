@@ -14,6 +14,7 @@ add_library(bodyschema_dsp STATIC
   src/path_completion.cpp
   src/confident_distance.cpp
   src/power_iteration_mds.cpp
+  src/stress_refinement.cpp
   src/clustering.cpp
   src/body_schema_estimator.cpp
 )

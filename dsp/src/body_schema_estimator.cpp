@@ -123,7 +123,8 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
 bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& carver) {
   static_assert(std::is_trivially_destructible_v<SmoothedCorrelation> &&
                     std::is_trivially_destructible_v<NullSimilarity> &&
-                    std::is_trivially_destructible_v<ConfidentDistance>,
+                    std::is_trivially_destructible_v<ConfidentDistance> &&
+                    std::is_trivially_destructible_v<StressRefinement>,
                 "they live in the arena and are never destroyed");
   smoothed_ = nullptr;
   null_ = nullptr;
@@ -141,6 +142,13 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
     if (carver.failed()) return false;
     confident_ = new (place.data()) ConfidentDistance();
     if (!confident_->init(config.sensor_count, config.learning_rate, carver)) return false;
+  }
+  stress_ = nullptr;
+  if (config.stress_iterations != 0) {
+    const std::span<std::byte> place = carver.take<std::byte>(sizeof(StressRefinement));
+    if (carver.failed()) return false;
+    stress_ = new (place.data()) StressRefinement();
+    if (!stress_->init(config.sensor_count, config.dims, carver)) return false;
   }
   if (uses_null(config)) {
     const std::span<std::byte> place = carver.take<std::byte>(sizeof(NullSimilarity));
@@ -279,9 +287,11 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
   if (phase + 1 == k) {
     if (!covariance_.ready()) return;
     mds_.set_included(healthy_sensors());
-    mds_.begin_update(confident_ != nullptr
-                          ? confident_->complete(map_.distances(), mds_.included_mask())
-                          : map_.distances());
+    const std::span<const float> d =
+        confident_ != nullptr ? confident_->complete(map_.distances(), mds_.included_mask())
+                              : map_.distances();
+    mds_.begin_update(d);
+    if (stress_ != nullptr) stress_->begin(d, mds_.included_mask());
     mds_pending_ = true;
     if (spread) return;
     for (std::size_t v = 0; v < dims; ++v) mds_.update_vector(v, config_.mds_iterations);
@@ -336,6 +346,7 @@ std::uint64_t BodySchemaEstimator::healthy_sensors() const {
 
 void BodySchemaEstimator::finish_round() {
   mds_.finish_update();
+  if (stress_ != nullptr) stress_->refine(mds_.positions(), config_.stress_iterations);
   ++counters_.mds_updates;
 }
 
@@ -351,7 +362,12 @@ std::size_t BodySchemaEstimator::solve_positions(std::size_t max_iterations, flo
   if (!initialised_) {
     return 0;
   }
-  return mds_.solve(map_.distances(), max_iterations, tolerance);
+  const std::size_t used = mds_.solve(map_.distances(), max_iterations, tolerance);
+  if (stress_ != nullptr) {
+    stress_->begin(map_.distances(), mds_.included_mask());
+    stress_->refine(mds_.positions(), config_.stress_iterations);
+  }
+  return used;
 }
 
 PairEstimate BodySchemaEstimator::evaluate_now(std::size_t i, std::size_t j,

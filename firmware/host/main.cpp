@@ -61,6 +61,7 @@ struct MethodOverrides {
   std::optional<std::string> method;
   std::optional<std::string> tdoa;
   std::optional<float> similarity_rate;
+  std::optional<std::uint8_t> stress_iterations;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--method", method,
@@ -72,6 +73,10 @@ struct MethodOverrides {
         ->check(CLI::IsMember({"paper", "confident"}));
     cmd.add_option("--similarity-rate", similarity_rate,
                    "lambda_s: smoothing rate of the correlation curve per evaluation (robust)");
+    cmd.add_option("--stress-iterations", stress_iterations,
+                   "stress-majorization steps after each classical MDS map, overriding the "
+                   "method's (robust 10, paper 0)")
+        ->check(CLI::Range(0, 255));
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
     cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
@@ -89,6 +94,7 @@ struct MethodOverrides {
     if (method) dsp::apply_method(c, *method == "paper" ? dsp::Method::paper : dsp::Method::robust);
     if (tdoa) c.tdoa = *tdoa == "paper" ? dsp::TdoaRule::paper_argmax : dsp::TdoaRule::confident;
     if (similarity_rate) c.similarity_rate = *similarity_rate;
+    if (stress_iterations) c.stress_iterations = *stress_iterations;
   }
 };
 

@@ -291,8 +291,10 @@ void read_method(TableReader method, MethodParameters& m) {
       method.number("similarity_rate", Range{0.0, 1.0, true, false}, m.similarity_rate);
   m.tdoa = method.choice<TdoaVariant>(
       "tdoa", {{"paper", TdoaVariant::paper}, {"confident", TdoaVariant::confident}}, m.tdoa);
+  m.stress_iterations = static_cast<int>(
+      method.integer("stress_iterations", 0, 255, m.stress_iterations));
   method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
-                           "variant", "similarity_rate", "tdoa"}));
+                           "variant", "similarity_rate", "tdoa", "stress_iterations"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

@@ -131,9 +131,37 @@ void BM_MdsUpdate(benchmark::State& state) {
   state.SetLabel("n=" + std::to_string(n) + " dims=3 iterations/vector=" + std::to_string(c.mds_iterations));
 }
 
+// The robust method's stress refinement of each classical map (kStressSteps Guttman
+// steps; once per K samples, so a tenth of this per sample at K = 10).
+void BM_StressRefine(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  const std::size_t dims = 3;
+  const std::size_t bytes = bodyschema::dsp::StressRefinement::required_bytes(n);
+  std::vector<std::byte> mem(bytes + 64);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(bodyschema::dsp::kArenaAlignment, bytes, p, space);
+  bodyschema::dsp::Arena arena({static_cast<std::byte*>(p), space});
+  bodyschema::dsp::StressRefinement refinement;
+  refinement.init(n, dims, arena);
+  std::vector<float> d(n * n), start(n * dims);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j)
+      d[i * n + j] = static_cast<float>(i > j ? i - j : j - i) + 0.01f * static_cast<float>((i * j) % 7);
+    for (std::size_t k = 0; k < dims; ++k) start[i * dims + k] = static_cast<float>((i * (k + 3)) % 11);
+  }
+  refinement.begin(d, ~std::uint64_t{0});
+  for (auto _ : state) {
+    refinement.refine(start, bodyschema::dsp::kStressSteps);
+    benchmark::DoNotOptimize(refinement.positions().data());
+  }
+  state.SetLabel("n=" + std::to_string(n) + " dims=3 steps=" + std::to_string(bodyschema::dsp::kStressSteps));
+}
+
 BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchEveryTen)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MdsUpdate)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StressRefine)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 
 // Console output plus a closing table: per-sample time of both ways and their ratio.
 // With repetitions only the medians count (the mean, stddev and cv rows are skipped).

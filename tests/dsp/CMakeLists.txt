@@ -7,6 +7,8 @@ bodyschema_test(cross_correlation_test SOURCES cross_correlation_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(power_iteration_mds_test SOURCES power_iteration_mds_test.cpp
   LABELS "property;dsp" LIBS bodyschema::dsp Eigen3::Eigen)
+bodyschema_test(stress_refinement_test SOURCES stress_refinement_test.cpp
+  LABELS "property;dsp" LIBS bodyschema::dsp Eigen3::Eigen)
 bodyschema_test(clustering_test SOURCES clustering_test.cpp LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(body_schema_estimator_test SOURCES body_schema_estimator_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)

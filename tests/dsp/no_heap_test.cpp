@@ -97,6 +97,7 @@ EstimatorConfig make(std::uint16_t n, std::uint16_t w, std::uint16_t t, std::uin
 EstimatorConfig robust(EstimatorConfig c) {
   c.similarity = Similarity::smoothed_curve;
   c.tdoa = TdoaRule::confident;
+  c.stress_iterations = kStressSteps;
   c.null_shift = 10;  // the null pairs are evaluated within the test's short stream
   return c;
 }

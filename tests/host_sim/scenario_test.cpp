@@ -1,5 +1,6 @@
 // Scenario files: the shipped ones load with the paper's parameters, and a malformed
 // file gives an error naming the file, the line and the key.
+#include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
 #include "host_sim/simulated_source.hpp"
 
@@ -198,6 +199,13 @@ TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
       parse_scenario(replaced(read_text("ia_rotate"), "[method]", "[method]\ntdoa = \"paper\""), "t.toml");
   EXPECT_EQ(tdoa.method.variant, MethodVariant::robust);
   EXPECT_EQ(tdoa.method.tdoa, TdoaVariant::paper);
+  EXPECT_EQ(tdoa.method.stress_iterations, -1);  // the variant's own
+  const Scenario stress = parse_scenario(
+      replaced(read_text("ia_rotate"), "[method]", "[method]\nstress_iterations = 3"), "s.toml");
+  EXPECT_EQ(stress.method.stress_iterations, 3);
+  EXPECT_EQ(estimator_config(stress.method, 12).stress_iterations, 3);
+  EXPECT_EQ(estimator_config(tdoa.method, 12).stress_iterations, dsp::kStressSteps);
+  EXPECT_EQ(estimator_config(paper.method, 12).stress_iterations, 0);
 }
 
 TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
@@ -220,6 +228,9 @@ TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
       error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\ntdoa = \"argmax\""));
   EXPECT_EQ(tdoa.key(), "method.tdoa");
   EXPECT_NE(tdoa.problem().find("\"paper\", \"confident\""), std::string::npos) << tdoa.what();
+  const ScenarioError stress =
+      error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nstress_iterations = 300"));
+  EXPECT_EQ(stress.key(), "method.stress_iterations");
 }
 
 TEST(MalformedScenario, MissingKeyIsNamed) {

@@ -11,6 +11,8 @@
 //                    (config.auto_epsilon)       NullSimilarity: epsilon from null pairs
 //                    (config.tdoa)               ConfidentDistance: F-hat weighted by
 //                                                each peak's confidence
+//                    (config.stress_iterations)  StressRefinement: the classical map
+//                                                refined by stress majorization
 //
 // Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
@@ -45,6 +47,7 @@
 #include "dsp/power_iteration_mds.hpp"
 #include "dsp/smoothed_correlation.hpp"
 #include "dsp/status.hpp"
+#include "dsp/stress_refinement.hpp"
 
 namespace bodyschema::dsp {
 
@@ -84,6 +87,10 @@ class BodySchemaEstimator {
            (c.tdoa == TdoaRule::confident
                 ? arena_bytes<std::byte>(sizeof(ConfidentDistance)) +
                       ConfidentDistance::required_bytes(c.sensor_count)
+                : 0) +
+           (c.stress_iterations != 0
+                ? arena_bytes<std::byte>(sizeof(StressRefinement)) +
+                      StressRefinement::required_bytes(c.sensor_count)
                 : 0);
   }
   [[nodiscard]] static constexpr bool uses_null(const EstimatorConfig& c) {
@@ -118,8 +125,12 @@ class BodySchemaEstimator {
   [[nodiscard]] std::int16_t last_tdoa(std::size_t i, std::size_t j) const {
     return map_.last_tdoa(i, j);
   }
-  /// n x dims, row-major, in lag samples; zeros until the first MDS update.
-  [[nodiscard]] std::span<const float> positions() const { return mds_.positions(); }
+  /// n x dims, row-major, in lag samples; zeros until the first MDS update. The
+  /// classical map (mds().positions()), refined by config().stress_iterations steps of
+  /// stress majorization when that is not 0.
+  [[nodiscard]] std::span<const float> positions() const {
+    return stress_ != nullptr ? stress_->positions() : mds_.positions();
+  }
   [[nodiscard]] std::span<const std::uint8_t> labels() const { return clustering_.labels(); }
   [[nodiscard]] std::size_t cluster_count() const { return clustering_.cluster_count(); }
   /// Bit k set: sensor k was left out of the last map (flat, or linked to no other
@@ -173,6 +184,7 @@ class BodySchemaEstimator {
   SmoothedCorrelation* smoothed_ = nullptr;
   NullSimilarity* null_ = nullptr;
   ConfidentDistance* confident_ = nullptr;
+  StressRefinement* stress_ = nullptr;
   std::span<float> r_scratch_{};
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;

@@ -52,6 +52,9 @@ struct EstimatorConfig {
   float initial_similarity = 0.0f;    ///< R-hat(0)
   float epsilon = 0.1f;               ///< clustering threshold (eq. 10)
   std::uint8_t dims = 2;              ///< MDS output dimension, 2 or 3
+  /// Steps of stress majorization from each classical map (StressRefinement; beyond the
+  /// paper). 0: the classical map as the paper has it; the robust method: kStressSteps.
+  std::uint8_t stress_iterations = 0;
   std::uint16_t mds_iterations = 4;   ///< power iterations per eigenvector per MDS update
   /// Trade memory for speed, with bit-identical results: keep each sensor's window
   /// statistics for the last 2T + 1 window ends (one square root per sensor and sample
@@ -84,10 +87,16 @@ enum class Method : std::uint8_t {
   robust,  ///< ours: smoothed-curve similarity (null-pair threshold), confident TDOAs
 };
 
-/// Sets the fields a Method decides (similarity, tdoa) and leaves the rest.
+/// Stress-majorization steps of the robust method: from the classical map, 5 steps
+/// take ~90 % and 10 steps all of the gain 300 steps give (I-a (c), docs/REPRODUCTION.md).
+inline constexpr std::uint8_t kStressSteps = 10;
+
+/// Sets the fields a Method decides (similarity, tdoa, stress_iterations) and leaves
+/// the rest.
 constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.similarity = m == Method::paper ? Similarity::paper_mean : Similarity::smoothed_curve;
   c.tdoa = m == Method::paper ? TdoaRule::paper_argmax : TdoaRule::confident;
+  c.stress_iterations = m == Method::paper ? std::uint8_t{0} : kStressSteps;
 }
 
 /// Checks a configuration without touching memory. init() calls it first; it is

@@ -23,6 +23,7 @@ namespace bodyschema::host_sim {
   if (m.tdoa == TdoaVariant::paper) c.tdoa = dsp::TdoaRule::paper_argmax;
   if (m.tdoa == TdoaVariant::confident) c.tdoa = dsp::TdoaRule::confident;
   c.similarity_rate = static_cast<float>(m.similarity_rate);
+  if (m.stress_iterations >= 0) c.stress_iterations = static_cast<std::uint8_t>(m.stress_iterations);
   return c;
 }
 

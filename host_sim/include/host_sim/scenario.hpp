@@ -52,6 +52,9 @@ struct MethodParameters {
   double learning_rate = 0.001;   ///< lambda (eqs. 7 and 9)
   double epsilon = 0.1;           ///< clustering threshold (eq. 10)
   std::uint8_t dims = 2;          ///< MDS output dimension, 2 or 3
+  /// [method] stress_iterations: stress-majorization steps after each classical map;
+  /// -1: the variant's own (robust dsp::kStressSteps, paper 0).
+  int stress_iterations = -1;
 };
 
 struct LightParameters {

@@ -1,0 +1,272 @@
+// StressRefinement: stress majorization from a given map. It recovers exact layouts,
+// never increases the stress, ignores excluded sensors entirely, keeps the start's
+// orientation; and the estimator publishes it only when asked to.
+#include "dsp/stress_refinement.hpp"
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "dsp/body_schema_estimator.hpp"
+#include "support/signals.hpp"
+
+namespace bodyschema::dsp {
+namespace {
+
+struct OwnedRefinement {
+  OwnedRefinement(std::size_t n, std::size_t dims)
+      : storage(StressRefinement::required_bytes(n) + kArenaAlignment) {
+    auto* p = storage.data();
+    const auto offset =
+        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
+    Arena arena({p + offset, StressRefinement::required_bytes(n)});
+    ok = refinement.init(n, dims, arena) && !arena.failed();
+  }
+  std::vector<std::byte> storage;
+  StressRefinement refinement;
+  bool ok = false;
+};
+
+std::vector<double> random_layout(std::size_t n, std::size_t dims, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-30.0, 30.0);
+  std::vector<double> x(n * dims);
+  for (double& v : x) v = u(rng);
+  return x;
+}
+
+std::vector<float> distances_of(const std::vector<double>& x, std::size_t n, std::size_t dims) {
+  std::vector<float> d(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      double s = 0.0;
+      for (std::size_t k = 0; k < dims; ++k) s += (x[i * dims + k] - x[j * dims + k]) * (x[i * dims + k] - x[j * dims + k]);
+      d[i * n + j] = static_cast<float>(std::sqrt(s));
+    }
+  }
+  return d;
+}
+
+// Procrustes residual (rotation, reflection, scale) over the RMS radius of the truth.
+double procrustes(const std::vector<double>& truth, std::span<const float> est, std::size_t n,
+                  std::size_t dims) {
+  Eigen::MatrixXd a(n, dims), b(n, dims);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < dims; ++k) {
+      a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = truth[i * dims + k];
+      b(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = est[i * dims + k];
+    }
+  }
+  a.rowwise() -= a.colwise().mean();
+  b.rowwise() -= b.colwise().mean();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(b.transpose() * a, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::MatrixXd r = svd.matrixU() * svd.matrixV().transpose();
+  const double scale = svd.singularValues().sum() / b.squaredNorm();
+  return std::sqrt((a - scale * b * r).squaredNorm() / static_cast<double>(n)) /
+         std::sqrt(a.squaredNorm() / static_cast<double>(n));
+}
+
+std::vector<float> perturbed(const std::vector<double>& x, double sd, std::mt19937& rng) {
+  std::normal_distribution<double> g(0.0, sd);
+  std::vector<float> out(x.size());
+  for (std::size_t k = 0; k < x.size(); ++k) out[k] = static_cast<float>(x[k] + g(rng));
+  return out;
+}
+
+TEST(StressRefinement, RecoversExactLayoutsFromAPerturbedStart) {
+  std::mt19937 rng(7);
+  for (const std::size_t dims : {2U, 3U}) {
+    for (const std::size_t n : {5U, 12U, 24U, 64U}) {
+      const auto truth = random_layout(n, dims, rng);
+      const auto d = distances_of(truth, n, dims);
+      const auto start = perturbed(truth, 3.0, rng);  // ~17 % of the radius
+      OwnedRefinement o(n, dims);
+      ASSERT_TRUE(o.ok);
+      o.refinement.begin(d, ~std::uint64_t{0});
+      o.refinement.refine(start, 300);
+      EXPECT_GT(procrustes(truth, start, n, dims), 0.05) << "the start is not already the answer";
+      EXPECT_LT(procrustes(truth, o.refinement.positions(), n, dims), 1e-4)
+          << "n " << n << " dims " << dims;
+      // In the distances' own units, not only the right shape.
+      const std::vector<double> refined(o.refinement.positions().begin(), o.refinement.positions().end());
+      const auto fitted = distances_of(refined, n, dims);
+      double worst = 0.0;
+      for (std::size_t k = 0; k < n * n; ++k) {
+        if (d[k] > 0.0f) worst = std::max(worst, std::fabs(static_cast<double>(fitted[k] / d[k]) - 1.0));
+      }
+      EXPECT_LT(worst, 1e-3) << "n " << n << " dims " << dims;
+    }
+  }
+}
+
+TEST(StressRefinement, NeverIncreasesTheStress) {
+  // Non-Euclidean distances (each true distance times a random factor) from a random
+  // start: every step must give a stress no larger than the one before.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> factor(0.6, 1.4);
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::size_t n = 4 + static_cast<std::size_t>(trial) % 30;
+    const std::size_t dims = trial % 2 == 0 ? 2 : 3;
+    const auto truth = random_layout(n, dims, rng);
+    auto d = distances_of(truth, n, dims);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        d[i * n + j] = static_cast<float>(d[i * n + j] * factor(rng));
+        d[j * n + i] = d[i * n + j];
+      }
+    }
+    const auto start = perturbed(std::vector<double>(n * dims, 0.0), 20.0, rng);
+    OwnedRefinement o(n, dims);
+    ASSERT_TRUE(o.ok);
+    o.refinement.begin(d, ~std::uint64_t{0});
+    std::vector<float> x = start;
+    float before = StressRefinement::stress(d, x, n, dims, ~std::uint64_t{0});
+    const float first = before;
+    for (int step = 0; step < 30; ++step) {
+      o.refinement.refine(x, 1);
+      x.assign(o.refinement.positions().begin(), o.refinement.positions().end());
+      const float after = StressRefinement::stress(d, x, n, dims, ~std::uint64_t{0});
+      ASSERT_LE(after, before * (1.0f + 1e-5f)) << "trial " << trial << " step " << step;
+      before = after;
+    }
+    EXPECT_LT(before, 0.5f * first) << "trial " << trial << ": the steps made progress";
+  }
+}
+
+TEST(StressRefinement, ExcludedSensorsAreZeroAndChangeNothing) {
+  // Sensors 3 and 7 left out, with garbage distances and start positions: the others'
+  // result must be bit for bit that of the same problem without them.
+  std::mt19937 rng(3);
+  const std::size_t n = 10;
+  const std::size_t dims = 2;
+  const auto truth = random_layout(n, dims, rng);
+  auto d = distances_of(truth, n, dims);
+  auto start = perturbed(truth, 4.0, rng);
+  for (const std::size_t bad : {3U, 7U}) {
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == bad) continue;
+      d[bad * n + j] = 1e6f;
+      d[j * n + bad] = 1e6f;
+    }
+    start[bad * dims] = 5e5f;
+    start[bad * dims + 1] = -5e5f;
+  }
+  const std::uint64_t mask = ((std::uint64_t{1} << n) - 1U) & ~((std::uint64_t{1} << 3U) | (std::uint64_t{1} << 7U));
+  OwnedRefinement all(n, dims);
+  ASSERT_TRUE(all.ok);
+  all.refinement.begin(d, mask);
+  all.refinement.refine(start, 25);
+
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i != 3 && i != 7) kept.push_back(i);
+  }
+  const std::size_t m = kept.size();
+  std::vector<float> sub_d(m * m), sub_start(m * dims);
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::size_t b = 0; b < m; ++b) sub_d[a * m + b] = d[kept[a] * n + kept[b]];
+    for (std::size_t k = 0; k < dims; ++k) sub_start[a * dims + k] = start[kept[a] * dims + k];
+  }
+  OwnedRefinement sub(m, dims);
+  ASSERT_TRUE(sub.ok);
+  sub.refinement.begin(sub_d, ~std::uint64_t{0});
+  sub.refinement.refine(sub_start, 25);
+
+  const auto x = all.refinement.positions();
+  for (const std::size_t bad : {3U, 7U}) {
+    EXPECT_EQ(x[bad * dims], 0.0f);
+    EXPECT_EQ(x[bad * dims + 1], 0.0f);
+  }
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::size_t k = 0; k < dims; ++k) {
+      EXPECT_EQ(std::bit_cast<std::uint32_t>(x[kept[a] * dims + k]),
+                std::bit_cast<std::uint32_t>(sub.refinement.positions()[a * dims + k]))
+          << "sensor " << kept[a];
+    }
+  }
+}
+
+TEST(StressRefinement, ZeroStepsGiveTheStartAndTheOrientationIsKept) {
+  std::mt19937 rng(5);
+  const std::size_t n = 12;
+  const std::size_t dims = 2;
+  const auto truth = random_layout(n, dims, rng);
+  const auto d = distances_of(truth, n, dims);
+  std::vector<double> centred = truth;
+  for (std::size_t k = 0; k < dims; ++k) {
+    double mean = 0.0;
+    for (std::size_t i = 0; i < n; ++i) mean += centred[i * dims + k];
+    mean /= static_cast<double>(n);
+    for (std::size_t i = 0; i < n; ++i) centred[i * dims + k] -= mean;
+  }
+  const auto start = perturbed(centred, 1.5, rng);
+  OwnedRefinement o(n, dims);
+  ASSERT_TRUE(o.ok);
+  o.refinement.begin(d, ~std::uint64_t{0});
+  o.refinement.refine(start, 0);
+  for (std::size_t k = 0; k < start.size(); ++k) EXPECT_EQ(o.refinement.positions()[k], start[k]);
+  // From a start near the truth the refined map stays near the truth itself, not a
+  // rotated or mirrored copy of it: the output does not flip between updates.
+  o.refinement.refine(start, 50);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < start.size(); ++k) {
+    worst = std::max(worst, std::fabs(static_cast<double>(o.refinement.positions()[k]) - centred[k]));
+  }
+  EXPECT_LT(worst, 1.0) << "within the start's perturbation of the truth, unrotated";
+}
+
+TEST(StressRefinement, TheEstimatorPublishesItOnlyWhenAsked) {
+  // Same stream into two estimators, one with stress_iterations = 0: the other's
+  // positions are its refinement of the same classical map, and it costs exactly the
+  // module's bytes.
+  EstimatorConfig plain;
+  plain.sensor_count = 8;
+  plain.window = 40;
+  plain.max_lag = 20;
+  EstimatorConfig refined = plain;
+  refined.stress_iterations = kStressSteps;
+  EXPECT_EQ(BodySchemaEstimator::required_bytes(refined) - BodySchemaEstimator::required_bytes(plain),
+            arena_bytes<std::byte>(sizeof(StressRefinement)) + StressRefinement::required_bytes(8));
+  const auto aligned = [](std::vector<std::byte>& v, std::size_t bytes) {
+    auto* p = v.data();
+    const auto offset =
+        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
+    return std::span<std::byte>(p + offset, bytes);
+  };
+  std::vector<std::byte> mem_a(BodySchemaEstimator::required_bytes(plain) + kArenaAlignment);
+  std::vector<std::byte> mem_b(BodySchemaEstimator::required_bytes(refined) + kArenaAlignment);
+  BodySchemaEstimator a;
+  BodySchemaEstimator b;
+  ASSERT_EQ(a.init(plain, aligned(mem_a, BodySchemaEstimator::required_bytes(plain))), Status::ok);
+  ASSERT_EQ(b.init(refined, aligned(mem_b, BodySchemaEstimator::required_bytes(refined))), Status::ok);
+  const std::size_t n = plain.sensor_count;
+  const auto noise = test::band_limited_noise(4000, 0.8, 9);
+  std::vector<std::uint16_t> frame(n);
+  for (std::size_t s = 0; s < 3000; ++s) {
+    for (std::size_t k = 0; k < n; ++k) frame[k] = test::to_code(2048 + 600 * noise[s + 3 * k]);
+    a.push(frame);
+    b.push(frame);
+  }
+  ASSERT_GT(b.counters().mds_updates, 0U);
+  bool classical_same = true;
+  bool published_differs = false;
+  for (std::size_t k = 0; k < n * 2; ++k) {
+    classical_same = classical_same && std::bit_cast<std::uint32_t>(a.mds().positions()[k]) ==
+                                           std::bit_cast<std::uint32_t>(b.mds().positions()[k]);
+    EXPECT_EQ(std::bit_cast<std::uint32_t>(a.positions()[k]),
+              std::bit_cast<std::uint32_t>(a.mds().positions()[k]));
+    published_differs = published_differs || a.positions()[k] != b.positions()[k];
+  }
+  EXPECT_TRUE(classical_same) << "the refinement must not feed back into MDS";
+  EXPECT_TRUE(published_differs);
+  // b's published map is its classical map refined: at most the classical map's stress.
+  const float s_classical = StressRefinement::stress(b.distances(), b.mds().positions(), n, 2, ~std::uint64_t{0});
+  const float s_refined = StressRefinement::stress(b.distances(), b.positions(), n, 2, ~std::uint64_t{0});
+  EXPECT_LE(s_refined, s_classical);
+}
+
+}  // namespace
+}  // namespace bodyschema::dsp
