@@ -11,8 +11,13 @@
 #include <random>
 #include <vector>
 
+#include "support/layouts.hpp"
+
 namespace bodyschema::dsp {
 namespace {
+
+using test::distances_of;
+using test::procrustes;
 
 struct OwnedMds {
   OwnedMds(std::size_t n, std::size_t dims)
@@ -28,40 +33,7 @@ struct OwnedMds {
   bool ok = false;
 };
 
-std::vector<float> distances_of(const std::vector<double>& xyz, std::size_t n, std::size_t dims) {
-  std::vector<float> d(n * n);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = 0; j < n; ++j) {
-      double s = 0.0;
-      for (std::size_t k = 0; k < dims; ++k) {
-        const double e = xyz[i * dims + k] - xyz[j * dims + k];
-        s += e * e;
-      }
-      d[i * n + j] = static_cast<float>(std::sqrt(s));
-    }
-  }
-  return d;
-}
 
-// Procrustes residual (rotation, reflection, scale), relative to the RMS radius of the
-// truth. Written here with Eigen's SVD so the MDS test does not depend on dsp/metrics.
-double procrustes(const std::vector<double>& truth, std::span<const float> est, std::size_t n,
-                  std::size_t dims) {
-  Eigen::MatrixXd a(n, dims), b(n, dims);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t k = 0; k < dims; ++k) {
-      a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = truth[i * dims + k];
-      b(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = est[i * dims + k];
-    }
-  }
-  a.rowwise() -= a.colwise().mean();
-  b.rowwise() -= b.colwise().mean();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(b.transpose() * a, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::MatrixXd r = svd.matrixU() * svd.matrixV().transpose();
-  const double scale = svd.singularValues().sum() / b.squaredNorm();
-  const Eigen::MatrixXd fit = scale * b * r;
-  return std::sqrt((fit - a).squaredNorm() / a.squaredNorm());
-}
 
 class MdsRecovery : public ::testing::TestWithParam<std::tuple<std::size_t, std::size_t>> {};
 

@@ -14,8 +14,13 @@
 #include "dsp/body_schema_estimator.hpp"
 #include "support/signals.hpp"
 
+#include "support/layouts.hpp"
+
 namespace bodyschema::dsp {
 namespace {
+
+using test::distances_of;
+using test::procrustes;
 
 struct OwnedRefinement {
   OwnedRefinement(std::size_t n, std::size_t dims)
@@ -38,36 +43,7 @@ std::vector<double> random_layout(std::size_t n, std::size_t dims, std::mt19937&
   return x;
 }
 
-std::vector<float> distances_of(const std::vector<double>& x, std::size_t n, std::size_t dims) {
-  std::vector<float> d(n * n);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = 0; j < n; ++j) {
-      double s = 0.0;
-      for (std::size_t k = 0; k < dims; ++k) s += (x[i * dims + k] - x[j * dims + k]) * (x[i * dims + k] - x[j * dims + k]);
-      d[i * n + j] = static_cast<float>(std::sqrt(s));
-    }
-  }
-  return d;
-}
 
-// Procrustes residual (rotation, reflection, scale) over the RMS radius of the truth.
-double procrustes(const std::vector<double>& truth, std::span<const float> est, std::size_t n,
-                  std::size_t dims) {
-  Eigen::MatrixXd a(n, dims), b(n, dims);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t k = 0; k < dims; ++k) {
-      a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = truth[i * dims + k];
-      b(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = est[i * dims + k];
-    }
-  }
-  a.rowwise() -= a.colwise().mean();
-  b.rowwise() -= b.colwise().mean();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(b.transpose() * a, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::MatrixXd r = svd.matrixU() * svd.matrixV().transpose();
-  const double scale = svd.singularValues().sum() / b.squaredNorm();
-  return std::sqrt((a - scale * b * r).squaredNorm() / static_cast<double>(n)) /
-         std::sqrt(a.squaredNorm() / static_cast<double>(n));
-}
 
 std::vector<float> perturbed(const std::vector<double>& x, double sd, std::mt19937& rng) {
   std::normal_distribution<double> g(0.0, sd);
