@@ -210,7 +210,8 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
                                          config_.window, config_.max_lag, r_scratch_);
         if (e.valid && confident_ != nullptr) {
           const std::span<const float> r(r_scratch_.data(), lag_count(config_.max_lag));
-          const ConfidentTdoa t = confident_tdoa(r, config_.max_lag, e.tdoa, e.similarity);
+          const ConfidentTdoa t = confident_tdoa(r, config_.max_lag, e.tdoa, e.similarity,
+                                                 full_confidence_prominence(config_.window));
           const float s = config_.similarity == Similarity::smoothed_curve
                               ? smoothed_->update(ii, j, r, reference.inv_sd, partner)
                               : map_.smoothed_similarity(ii, j, e.similarity);

@@ -1,5 +1,7 @@
 #include "dsp/confident_distance.hpp"
 
+#include <cmath>
+
 #include <cstddef>
 
 namespace bodyschema::dsp {
@@ -132,7 +134,7 @@ PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip
 }
 
 ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std::int16_t tdoa,
-                             float mean) {
+                             float mean, float full_prominence) {
   ConfidentTdoa out;
   const std::size_t lags = lag_count(max_lag);
   const std::int32_t index = std::int32_t{tdoa} + static_cast<std::int32_t>(max_lag);
@@ -146,8 +148,12 @@ ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std:
   const float position = static_cast<float>(out.lag) + a.offset_lags;
   out.magnitude_lags = position < 0.0f ? -position : position;
   const float prominence = a.value - mean;
-  float c = prominence > 0.0f ? prominence : 0.0f;
-  c = c > 1.0f ? 1.0f : c;
+  float c = prominence > 0.0f ? prominence / full_prominence : 0.0f;
+  c = c > 1.0f || !(full_prominence > 0.0f) ? (prominence > 0.0f ? 1.0f : 0.0f) : c;
+  // The censoring evidence keeps the prominence itself as its weight (see the header).
+  float e = prominence > 0.0f ? prominence : 0.0f;
+  e = e > 1.0f ? 1.0f : e;
+  out.edge_weight = a.ambiguous ? e * kAmbiguityWeight : e;
   out.confidence = a.ambiguous ? c * kAmbiguityWeight : c;
   return out;
 }
@@ -157,6 +163,7 @@ bool ConfidentDistance::init(std::size_t sensors, float learning_rate, Arena& ar
   sum_ = arena.take<float>(pair_count(sensors));
   weight_ = arena.take<float>(pair_count(sensors));
   edge_ = arena.take<float>(pair_count(sensors));
+  edge_weight_ = arena.take<float>(pair_count(sensors));
   evidence_ = arena.take<PairEvidence>(pair_count(sensors));
   path_ = arena.take<float>(sensors * sensors);
   if (arena.failed()) return false;
@@ -164,12 +171,18 @@ bool ConfidentDistance::init(std::size_t sensors, float learning_rate, Arena& ar
   for (float& v : sum_) v = 0.0f;
   for (float& v : weight_) v = 0.0f;
   for (float& v : edge_) v = 0.0f;
+  for (float& v : edge_weight_) v = 0.0f;
   ambiguous_ = 0;
   completed_ = 0;
   raised_ = 0;
   larger_than_lags_ = false;
   rate_ = learning_rate;
   return true;
+}
+
+float full_confidence_prominence(std::size_t window) {
+  return window == 0 ? 1.0f
+                     : kFullConfidenceErrors / std::sqrt(static_cast<float>(window));
 }
 
 float ConfidentDistance::fold(std::size_t i, std::size_t j, const ConfidentTdoa& t) {
@@ -180,7 +193,11 @@ float ConfidentDistance::fold(std::size_t i, std::size_t j, const ConfidentTdoa&
     const float g = rate_ * t.confidence;
     sum_[k] += g * (t.magnitude_lags - sum_[k]);
     weight_[k] += g * (1.0f - weight_[k]);
+  }
+  if (t.edge_weight > 0.0f) {
+    const float g = rate_ * t.edge_weight;
     edge_[k] += g * ((t.at_edge ? 1.0f : 0.0f) - edge_[k]);
+    edge_weight_[k] += g * (1.0f - edge_weight_[k]);
   }
   return weight_[k] > 0.0f ? sum_[k] / weight_[k] : 0.0f;
 }
@@ -194,7 +211,7 @@ float ConfidentDistance::distance(std::size_t i, std::size_t j) const {
 float ConfidentDistance::edge_share(std::size_t i, std::size_t j) const {
   if (i == j) return 0.0f;
   const std::size_t k = index(i, j);
-  return weight_[k] > 0.0f ? edge_[k] / weight_[k] : 0.0f;
+  return edge_weight_[k] > 0.0f ? edge_[k] / edge_weight_[k] : 0.0f;
 }
 
 std::span<const float> ConfidentDistance::complete(std::span<const float> distances,
@@ -223,9 +240,9 @@ std::span<const float> ConfidentDistance::complete(std::span<const float> distan
       ++pairs;
       missing += weight_[k] > 0.0f ? 0U : 1U;
       // edge / weight >= share without the division.
-      const bool weighty = weight_[k] >= min_weight && weight_[k] > 0.0f;
-      censored = censored || (weighty && edge_[k] >= kCensoredShare * weight_[k]);
-      held = held || (weighty && edge_[k] >= kCensoredRelease * weight_[k]);
+      const bool weighty = edge_weight_[k] >= min_weight && edge_weight_[k] > 0.0f;
+      censored = censored || (weighty && edge_[k] >= kCensoredShare * edge_weight_[k]);
+      held = held || (weighty && edge_[k] >= kCensoredRelease * edge_weight_[k]);
     }
   }
   larger_than_lags_ = censored || (larger_than_lags_ && held);
@@ -235,7 +252,7 @@ std::span<const float> ConfidentDistance::complete(std::span<const float> distan
     if (!(weight_[k] > 0.0f)) {
       evidence_[k] = PairEvidence::none;
     } else {
-      evidence_[k] = edge_[k] >= share * weight_[k] ? PairEvidence::lower_bound
+      evidence_[k] = edge_[k] >= share * edge_weight_[k] ? PairEvidence::lower_bound
                                                      : PairEvidence::measured;
     }
   }

@@ -185,10 +185,28 @@ TEST(ConfidentTdoa, ConfidenceIsTheProminenceOverTheMeanAndAmbiguityCostsAFactor
   EXPECT_EQ(confident_tdoa(flat, kT, 0, 0.3f).confidence, 0.0f);
 }
 
+TEST(ConfidentTdoa, ConfidenceSaturatesAtTwoStandardErrorsOfTheWindow) {
+  // 2 / sqrt(w): 0.25 at w = 64, 0.2 at w = 100.
+  EXPECT_FLOAT_EQ(full_confidence_prominence(64), 0.25f);
+  EXPECT_FLOAT_EQ(full_confidence_prominence(100), 0.2f);
+  const auto one = bumps({{{-9.0, 0.7, 3.0}}}, 0.1);  // peak 0.8
+  // Prominence 0.1 of a full 0.2: half; 0.3 and more: 1; none: 0.
+  EXPECT_NEAR(confident_tdoa(one, kT, -9, 0.7f, 0.2f).confidence, 0.5f, 1e-4f);
+  EXPECT_EQ(confident_tdoa(one, kT, -9, 0.5f, 0.2f).confidence, 1.0f);
+  EXPECT_EQ(confident_tdoa(one, kT, -9, 0.8f, 0.2f).confidence, 0.0f);
+  // The edge weight (censoring evidence) keeps the prominence scale.
+  EXPECT_NEAR(confident_tdoa(one, kT, -9, 0.7f, 0.2f).edge_weight, 0.1f, 1e-4f);
+  EXPECT_NEAR(confident_tdoa(one, kT, -9, 0.5f, 0.2f).edge_weight, 0.3f, 1e-4f);
+  // Ambiguity still costs its factor after the scaling.
+  const auto two = bumps({{{-48.0, 0.80, 4.0}}, {{12.0, 0.79, 4.0}}});
+  EXPECT_NEAR(confident_tdoa(two, kT, -48, 0.05f, 0.2f).confidence, kAmbiguityWeight, 1e-4f);
+}
+
 ConfidentTdoa at(float magnitude, float confidence) {
   ConfidentTdoa t;
   t.magnitude_lags = magnitude;
   t.confidence = confidence;
+  t.edge_weight = confidence;
   return t;
 }
 

@@ -39,6 +39,7 @@ TEST(NoHeap, CensoredPairsCompletedThroughPathsAllocateNothing) {
       for (std::size_t i = 0; i < j; ++i) {
         ConfidentTdoa t;
         t.confidence = 0.5f;
+        t.edge_weight = 0.5f;
         t.at_edge = j - i > 3 && k % 4 != 0;  // far pairs mostly at the edge
         t.magnitude_lags = t.at_edge ? 20.0f : 5.0f * static_cast<float>(j - i);
         m[i * n + j] = m[j * n + i] = d.fold(i, j, t);

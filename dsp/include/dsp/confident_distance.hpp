@@ -17,8 +17,13 @@
 //   - Windows with no delay in them (nothing swept across the body): the argmax is
 //     about uniform on [-T, T] and pulls every distance toward T / 2. Their curves are
 //     flat: the peak hardly stands above the curve's own mean. The confidence of an
-//     evaluation is that prominence, c = max(0, R(peak) - mean_d R(d)) (the mean is
-//     eq. 8's, already computed).
+//     evaluation is that prominence, p = max(0, R(peak) - mean_d R(d)) (the mean is
+//     eq. 8's, already computed), in units of what a correlation over w samples can
+//     show: c = min(1, p / (2 / sqrt(w))). A peak standing two standard errors of a
+//     correlation coefficient (1 / sqrt(w)) above the mean counts fully, a lower one in
+//     proportion. (Until session 5, c = min(1, p): the clearest shadow edges then
+//     outweighed ordinary evidence several times, which starved the distances the edges
+//     rarely sample; measured in docs/REPRODUCTION.md.)
 // The peak's position is refined to a fraction of a lag by the parabola through it and
 // its two neighbours (|offset| <= 0.5; none at d = +-T).
 //
@@ -40,7 +45,8 @@
 // practice that is the first map, made before every pair was evaluated once.
 //
 // Measured (docs/REPRODUCTION.md, 10 seeds): I-a (a) at 1.2 rad/s, where the paper's
-// rule collapses (Procrustes 1.00), 0.0002; I-a (c) 0.115 at 8,000 steps against 0.120.
+// rule collapses (Procrustes 1.00), 0.0002; I-a (c) 0.099 at 8,000 steps against 0.120
+// (with the stress refinement); I-b 0.500 at 10,000 against 0.536.
 //
 // Partial data (a body larger than T spans): the share of each pair's weight whose peak
 // sat at d = +-T is kept too; once some pair has most of it there, the pairs with
@@ -67,6 +73,9 @@ namespace bodyschema::dsp {
 inline constexpr float kAmbiguityRatio = 0.98f;   ///< a second peak this high: ambiguous
 inline constexpr float kAmbiguityDip = 0.1f;      ///< R must dip this much between peaks
 inline constexpr float kAmbiguityWeight = 0.25f;  ///< confidence factor of ambiguous ones
+/// Confidence 1 from a prominence of this many standard errors (1 / sqrt(w)) of a
+/// correlation over the window; in proportion below.
+inline constexpr float kFullConfidenceErrors = 2.0f;
 /// A pair whose confidence-weighted share of peaks at d = +-T reaches this is censored:
 /// its delay is mostly beyond T (the body is larger than T spans), and complete() then
 /// treats as lower bounds every pair with at least kPathShare of its weight at the edge.
@@ -98,20 +107,30 @@ PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip
 struct ConfidentTdoa {
   float magnitude_lags = 0.0f;  ///< |d + offset| of the chosen peak
   float confidence = 0.0f;      ///< c in [0, 1]; 0: no evidence (also for bad input)
+  /// min(1, prominence) (times kAmbiguityWeight when ambiguous): the weight of this
+  /// evaluation in the pair's edge share (censoring), which keeps the prominence scale.
+  float edge_weight = 0.0f;
   std::int16_t lag = 0;         ///< d of the chosen peak (sign as eq. 3)
   bool ambiguous = false;
   bool at_edge = false;         ///< the chosen peak is at d = +-T: the delay may be longer
 };
 
 /// The rule above for one evaluation: `r` its curve R(d) at index d + T (at least
-/// 2T + 1 values), `tdoa` its argmax (eq. 3) and `mean` its eq. 8 mean.
+/// 2T + 1 values), `tdoa` its argmax (eq. 3) and `mean` its eq. 8 mean. The confidence
+/// is the prominence over `full_prominence`, at most 1 (the estimator passes
+/// full_confidence_prominence(w); 1: the prominence itself).
 ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std::int16_t tdoa,
-                             float mean);
+                             float mean, float full_prominence = 1.0f);
+
+/// The prominence from which an evaluation counts fully: kFullConfidenceErrors standard
+/// errors of a correlation coefficient over `window` samples, 2 / sqrt(w) (0.26 at
+/// w = 60, 0.22 at w = 80).
+[[nodiscard]] float full_confidence_prominence(std::size_t window);
 
 class ConfidentDistance {
  public:
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
-    return 3 * arena_bytes<float>(pair_count(sensors)) +
+    return 4 * arena_bytes<float>(pair_count(sensors)) +
            arena_bytes<PairEvidence>(pair_count(sensors)) + path_completion_bytes(sensors);
   }
 
@@ -159,6 +178,7 @@ class ConfidentDistance {
   std::span<float> sum_{};
   std::span<float> weight_{};
   std::span<float> edge_{};
+  std::span<float> edge_weight_{};  // the EMA of the edge weights (edge share = edge / it)
   std::span<PairEvidence> evidence_{};
   std::span<float> path_{};
   std::uint64_t ambiguous_ = 0;
