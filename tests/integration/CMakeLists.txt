@@ -26,3 +26,9 @@ set_tests_properties(paper_scenarios_ib PROPERTIES LABELS "integration;known_gap
 # (docs/REPRODUCTION.md).
 add_test(NAME paper_scenarios_ii_bar COMMAND paper_scenarios_test --gtest_filter=*EveryRun*)
 set_tests_properties(paper_scenarios_ii_bar PROPERTIES LABELS "integration;known_gap" TIMEOUT 900)
+
+# Not a test: Experiment II's estimated and true partitions at every sample, for
+# measuring the clustering's transient wrong partitions (tools/ii_transients.py).
+add_executable(ii_partitions ii_partitions.cpp)
+target_link_libraries(ii_partitions PRIVATE bodyschema::host_sim)
+bodyschema_warnings(ii_partitions)
