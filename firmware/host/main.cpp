@@ -160,6 +160,12 @@ struct RunResult {
   hal::SourceStats source;
   std::vector<std::pair<std::uint64_t, std::uint16_t>> true_clusters;  // (step, count)
   std::vector<ClusterRow> cluster_rows;  // every kPublishEvery steps, with a simulator
+  /// With a simulator, at every sample: (sample, right) each time the clustering's
+  /// agreement with the true partition changes, and the samples at which the true
+  /// partition itself changes (the first sample of the new one).
+  std::vector<std::pair<std::uint64_t, bool>> agreement;
+  std::vector<std::uint64_t> true_changes;
+  std::uint64_t samples = 0;
   std::vector<dsp::MorphologyEvent> events;
   std::uint64_t events_missed = 0;
   std::uint64_t excluded = 0;  // sensors left out of the final map
@@ -195,11 +201,29 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
   firmware::Application app(source, sink, est.get(), app_config);
   RunResult result;
   std::uint64_t since = 0;
+  std::vector<std::uint8_t> previous_truth;
+  std::uint64_t checked = 0;
   while (app.step()) {
     const std::uint64_t done = est.get().counters().samples;
     if (++since >= 500) {
       since = 0;
       progress.update(std::min(done, expected_steps));
+    }
+    if (sim != nullptr && done > checked) {
+      // Every sample, not only the publication grid: a wrong partition of 20-60 samples
+      // falls between two rows 100 samples apart.
+      checked = done;
+      const host_sim::Partition truth_now = sim->partition_at(done - 1);
+      if (!previous_truth.empty() && !same_partition(previous_truth, truth_now.labels)) {
+        result.true_changes.push_back(done);
+      }
+      previous_truth.assign(truth_now.labels.begin(), truth_now.labels.end());
+      const dsp::BodySchemaEstimator& e = est.get();
+      const bool right = e.counters().mds_updates > 0 && same_partition(e.labels(), truth_now.labels);
+      if (result.agreement.empty() || result.agreement.back().second != right) {
+        result.agreement.emplace_back(done, right);
+      }
+      result.samples = done;
     }
     if (sim != nullptr && done % kPublishEvery == 0 && done > 0 &&
         (result.true_clusters.empty() || result.true_clusters.back().first != done)) {
@@ -338,34 +362,39 @@ std::vector<PaperPoint> paper_points(const std::string& name) {
 
 /// For scenarios whose true partition changes (Experiment II): per run, how long after
 /// each change the clustering found the true partition and kept it until the next
-/// change, and the share of the samples between changes it was right.
+/// change, and the share of the samples between changes it was right; both judged at
+/// every sample.
 void print_partition(const std::vector<RunResult>& results, std::uint64_t first_seed) {
-  const auto& rows0 = results.front().cluster_rows;
-  std::vector<std::uint64_t> changes;  // steps at which the true cluster count changes
-  for (std::size_t k = 1; k < rows0.size(); ++k)
-    if (rows0[k].true_clusters != rows0[k - 1].true_clusters) changes.push_back(rows0[k - 1].step);
+  const std::vector<std::uint64_t>& changes = results.front().true_changes;
   if (changes.empty()) return;
-  std::printf("partition found (and kept until the next change) after each change of the true partition:\n");
+  std::printf("partition found (and kept until the next change) after each change of the true "
+              "partition, judged at every sample:\n");
   std::printf("  seed");
-  for (std::uint64_t c : changes) std::printf("   after %6llu  right", static_cast<unsigned long long>(c));
+  // Printed as the step (0-based) at which the new partition begins: 50000 for II.
+  for (std::uint64_t c : changes) std::printf("   after %6llu  right", static_cast<unsigned long long>(c - 1));
   std::printf("   epsilon at end\n");
   for (std::size_t r = 0; r < results.size(); ++r) {
-    const auto& rows = results[r].cluster_rows;
+    const RunResult& run = results[r];
     std::printf("  %4llu", static_cast<unsigned long long>(first_seed + r));
     for (std::size_t c = 0; c < changes.size(); ++c) {
+      // Samples [begin, end) belong to this partition of the truth.
       const std::uint64_t begin = changes[c];
-      const std::uint64_t end = c + 1 < changes.size() ? changes[c + 1] : rows.back().step;
-      std::uint64_t last_wrong = begin;
-      std::size_t total = 0, right = 0;
-      for (const ClusterRow& row : rows) {
-        if (row.step <= begin || row.step > end) continue;
-        ++total;
-        if (row.correct) ++right; else last_wrong = row.step;
+      const std::uint64_t end = c + 1 < changes.size() ? changes[c + 1] : run.samples + 1;
+      std::uint64_t wrong_until = begin;  // first sample from which it is right to the end
+      std::uint64_t right = 0;
+      for (std::size_t k = 0; k < run.agreement.size(); ++k) {
+        const std::uint64_t from = std::max(run.agreement[k].first, begin);
+        const std::uint64_t to =
+            std::min(k + 1 < run.agreement.size() ? run.agreement[k + 1].first : run.samples + 1, end);
+        if (from >= to) continue;
+        if (run.agreement[k].second) right += to - from;
+        else wrong_until = to;
       }
-      if (last_wrong == end) std::printf("   %12s", "never");
-      else std::printf("   %12llu", static_cast<unsigned long long>(last_wrong - begin + kPublishEvery));
-      std::printf("  %4.0f%%", total == 0 ? 0.0 : 100.0 * static_cast<double>(right) / static_cast<double>(total));
+      if (wrong_until >= end) std::printf("   %12s", "never");
+      else std::printf("   %12llu", static_cast<unsigned long long>(wrong_until - begin));
+      std::printf("  %4.0f%%", end == begin ? 0.0 : 100.0 * static_cast<double>(right) / static_cast<double>(end - begin));
     }
+    const auto& rows = run.cluster_rows;
     std::printf("   %.3f\n", rows.empty() ? 0.0 : static_cast<double>(rows.back().epsilon));
   }
 }
