@@ -124,7 +124,8 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
   static_assert(std::is_trivially_destructible_v<SmoothedCorrelation> &&
                     std::is_trivially_destructible_v<NullSimilarity> &&
                     std::is_trivially_destructible_v<ConfidentDistance> &&
-                    std::is_trivially_destructible_v<StressRefinement>,
+                    std::is_trivially_destructible_v<StressRefinement> &&
+                    std::is_trivially_destructible_v<NoiseMonitor>,
                 "they live in the arena and are never destroyed");
   smoothed_ = nullptr;
   null_ = nullptr;
@@ -142,6 +143,13 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
     if (carver.failed()) return false;
     confident_ = new (place.data()) ConfidentDistance();
     if (!confident_->init(config.sensor_count, config.learning_rate, carver)) return false;
+  }
+  noise_ = nullptr;
+  if (config.exclude_noisy) {
+    const std::span<std::byte> place = carver.take<std::byte>(sizeof(NoiseMonitor));
+    if (carver.failed()) return false;
+    noise_ = new (place.data()) NoiseMonitor();
+    if (!noise_->init(config.sensor_count, carver)) return false;
   }
   stress_ = nullptr;
   if (config.stress_iterations != 0) {
@@ -168,6 +176,7 @@ void BodySchemaEstimator::push(std::span<const std::uint16_t> codes) {
     return;
   }
   counters_.codes_clamped += covariance_.push(codes);
+  if (noise_ != nullptr) noise_->push(codes);
   ++counters_.samples;
   const auto u = static_cast<std::uint64_t>(covariance_.history().newest());
   phase_ = static_cast<std::uint16_t>(phase_ + 1U == config_.every ? 0U : phase_ + 1U);
@@ -320,16 +329,18 @@ std::uint64_t BodySchemaEstimator::healthy_sensors() const {
   // of it. Flat: the window ending at the reference instant has zero variance (a dead
   // or stuck sensor; its pairs give no TDOA). Isolated (smoothed-curve similarity, once
   // the null threshold exists): no other sensor's S exceeds the threshold, so every
-  // TDOA it has is noise (a very noisy or disconnected sensor). If that would leave too
-  // few sensors for the map, nobody is left out.
+  // TDOA it has is noise (a very noisy or disconnected sensor). Noisy (exclude_noisy):
+  // its running median step-to-step change is far above the other sensors'
+  // (NoiseMonitor). If that would leave too few sensors for the map, nobody is left out.
   const std::size_t n = config_.sensor_count;
   const float epsilon = this->epsilon();
   const bool judge_isolation = null_ != nullptr && null_->ready() &&
                                epsilon < NullSimilarity::kUndecidable;
+  const std::uint64_t noisy = noisy_sensors();
   std::uint64_t healthy = 0;
   std::size_t count = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    bool ok = covariance_.reference_spread(k) > 0;
+    bool ok = covariance_.reference_spread(k) > 0 && ((noisy >> k) & 1U) == 0U;
     if (ok && judge_isolation) {
       bool linked = false;
       for (std::size_t j = 0; j < n && !linked; ++j) {
@@ -343,6 +354,15 @@ std::uint64_t BodySchemaEstimator::healthy_sensors() const {
     }
   }
   return count >= std::size_t{config_.dims} + 2U ? healthy : ~std::uint64_t{0};
+}
+
+std::uint64_t BodySchemaEstimator::noisy_sensors() const {
+  if (noise_ == nullptr) return 0;
+  std::uint64_t live = 0;
+  for (std::size_t k = 0; k < config_.sensor_count; ++k) {
+    if (covariance_.reference_spread(k) > 0) live |= std::uint64_t{1} << k;
+  }
+  return noise_->noisy(live);
 }
 
 void BodySchemaEstimator::finish_round() {

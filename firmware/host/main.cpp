@@ -169,6 +169,7 @@ struct RunResult {
   std::vector<dsp::MorphologyEvent> events;
   std::uint64_t events_missed = 0;
   std::uint64_t excluded = 0;  // sensors left out of the final map
+  std::uint64_t noisy = 0;     // of those, the ones far noisier than the others
   std::optional<std::pair<std::uint64_t, std::uint64_t>> confident;  // (ambiguous, completed)
 };
 
@@ -257,6 +258,7 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
   result.events = sink.events();
   result.events_missed = sink.events_missed();
   result.excluded = sink.excluded();
+  result.noisy = est.get().noisy_sensors() & result.excluded;
   result.last = sink.last();
   result.counters = est.get().counters();
   if (const dsp::ConfidentDistance* c = est.get().confident(); c != nullptr) {
@@ -562,6 +564,12 @@ int cmd_run(const std::string& scenario_name, std::optional<std::uint64_t> steps
     std::printf("sensors left out of the map as faulty (errors are over the others):");
     for (std::size_t k = 0; k < 64; ++k)
       if ((results.front().excluded >> k) & 1U) std::printf(" %zu", k);
+    if (results.front().noisy != 0) {
+      std::printf(" (noisy:");
+      for (std::size_t k = 0; k < 64; ++k)
+        if ((results.front().noisy >> k) & 1U) std::printf(" %zu", k);
+      std::printf(")");
+    }
     std::printf("; ");
   }
   print_counters(results.front());

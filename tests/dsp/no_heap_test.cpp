@@ -99,6 +99,7 @@ EstimatorConfig robust(EstimatorConfig c) {
   c.similarity = Similarity::smoothed_curve;
   c.tdoa = TdoaRule::confident;
   c.stress_iterations = kStressSteps;
+  c.exclude_noisy = true;
   c.null_shift = 10;  // the null pairs are evaluated within the test's short stream
   return c;
 }

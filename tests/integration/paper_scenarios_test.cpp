@@ -85,8 +85,9 @@ TEST(PaperScenarios, IaObstacleAvoidanceThreeSeedsWithinPointFifteenBy8000Steps)
 }
 
 // Beyond the paper: I-a (c) with sensor 3 dead, 7 stuck, 10 very noisy and 5 % of all
-// samples lost (host_sim/scenarios/ia_faults.toml). The dead and stuck sensors are left
-// out of the map, and the map of the others keeps the bar of the fault-free run.
+// samples lost (host_sim/scenarios/ia_faults.toml). The dead and stuck sensors (flat)
+// and the noisy one (NoiseMonitor) are left out of the map, and the map of the others
+// keeps the bar of the fault-free run.
 TEST(PaperScenarios, IaWithSensorFaultsExcludesThemAndKeepsTheOthersWithinPointFifteen) {
   double sum = 0.0;
   for (std::uint64_t seed : {1, 2, 3}) {
@@ -95,7 +96,8 @@ TEST(PaperScenarios, IaWithSensorFaultsExcludesThemAndKeepsTheOthersWithinPointF
     std::printf("ia_faults seed %llu: procrustes %.4f at 8000 steps over the sensors in the map\n",
                 static_cast<unsigned long long>(seed), e);
     sum += e;
-    EXPECT_EQ(o.excluded, (std::uint64_t{1} << 3) | (std::uint64_t{1} << 7)) << "seed " << seed;
+    EXPECT_EQ(o.excluded, (std::uint64_t{1} << 3) | (std::uint64_t{1} << 7) | (std::uint64_t{1} << 10))
+        << "seed " << seed;
     EXPECT_GT(o.counters.skipped_flat, 0U);
   }
   EXPECT_LE(sum / 3.0, 0.15);

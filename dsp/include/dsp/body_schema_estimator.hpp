@@ -13,6 +13,8 @@
 //                                                each peak's confidence
 //                    (config.stress_iterations)  StressRefinement: the classical map
 //                                                refined by stress majorization
+//                    (config.exclude_noisy)      NoiseMonitor: far noisier sensors
+//                                                left out of the map
 //
 // Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
@@ -43,6 +45,7 @@
 #include "dsp/estimator_config.hpp"
 #include "dsp/incremental_map.hpp"
 #include "dsp/lag_covariance.hpp"
+#include "dsp/noise_monitor.hpp"
 #include "dsp/null_similarity.hpp"
 #include "dsp/power_iteration_mds.hpp"
 #include "dsp/smoothed_correlation.hpp"
@@ -91,7 +94,10 @@ class BodySchemaEstimator {
            (c.stress_iterations != 0
                 ? arena_bytes<std::byte>(sizeof(StressRefinement)) +
                       StressRefinement::required_bytes(c.sensor_count)
-                : 0);
+                : 0) +
+           (c.exclude_noisy ? arena_bytes<std::byte>(sizeof(NoiseMonitor)) +
+                                  NoiseMonitor::required_bytes(c.sensor_count)
+                            : 0);
   }
   [[nodiscard]] static constexpr bool uses_null(const EstimatorConfig& c) {
     return c.similarity == Similarity::smoothed_curve && c.auto_epsilon;
@@ -133,13 +139,17 @@ class BodySchemaEstimator {
   }
   [[nodiscard]] std::span<const std::uint8_t> labels() const { return clustering_.labels(); }
   [[nodiscard]] std::size_t cluster_count() const { return clustering_.cluster_count(); }
-  /// Bit k set: sensor k was left out of the last map (flat, or linked to no other
-  /// sensor; see healthy_sensors() in the source); its position is 0.
+  /// Bit k set: sensor k was left out of the last map (flat, far noisier than the
+  /// others, or linked to no other sensor; see healthy_sensors() in the source); its
+  /// position is 0.
   [[nodiscard]] std::uint64_t excluded_sensors() const {
     const std::uint64_t all =
         config_.sensor_count >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << config_.sensor_count) - 1U;
     return ~mds_.included_mask() & all;
   }
+  /// Bit k set: sensor k is far noisier than the others now (NoiseMonitor, among the
+  /// sensors whose window is not flat); 0 unless config().exclude_noisy.
+  [[nodiscard]] std::uint64_t noisy_sensors() const;
   /// Cluster splits and merges so far, and the latest config().event_capacity of them
   /// (Clustering::event_ring; each stamped with the sample count at detection).
   [[nodiscard]] std::uint64_t morphology_event_count() const { return clustering_.event_count(); }
@@ -185,6 +195,7 @@ class BodySchemaEstimator {
   NullSimilarity* null_ = nullptr;
   ConfidentDistance* confident_ = nullptr;
   StressRefinement* stress_ = nullptr;
+  NoiseMonitor* noise_ = nullptr;
   std::span<float> r_scratch_{};
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;

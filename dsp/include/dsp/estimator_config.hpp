@@ -47,6 +47,9 @@ struct EstimatorConfig {
   /// The paper's eq. 7 by default; the host programs' robust method chooses confident.
   TdoaRule tdoa = TdoaRule::paper_argmax;
   std::uint16_t every = 10;           ///< K, samples between evaluations of a pair
+  /// Leave far noisier sensors out of the map (NoiseMonitor; beyond the paper). The
+  /// robust method sets it; the paper's leaves out only flat sensors.
+  bool exclude_noisy = false;
   float learning_rate = 0.001f;       ///< lambda (eqs. 7 and 9)
   float initial_distance = 0.0f;      ///< F-hat(0), in lag samples
   float initial_similarity = 0.0f;    ///< R-hat(0)
@@ -91,12 +94,13 @@ enum class Method : std::uint8_t {
 /// take ~90 % and 10 steps all of the gain 300 steps give (I-a (c), docs/REPRODUCTION.md).
 inline constexpr std::uint8_t kStressSteps = 10;
 
-/// Sets the fields a Method decides (similarity, tdoa, stress_iterations) and leaves
-/// the rest.
+/// Sets the fields a Method decides (similarity, tdoa, stress_iterations,
+/// exclude_noisy) and leaves the rest.
 constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.similarity = m == Method::paper ? Similarity::paper_mean : Similarity::smoothed_curve;
   c.tdoa = m == Method::paper ? TdoaRule::paper_argmax : TdoaRule::confident;
   c.stress_iterations = m == Method::paper ? std::uint8_t{0} : kStressSteps;
+  c.exclude_noisy = m != Method::paper;
 }
 
 /// Checks a configuration without touching memory. init() calls it first; it is
