@@ -197,6 +197,12 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       } else {
         return err.fail("--tdoa '", value, "': expected paper or confident");
       }
+    } else if (option == "--stress-iterations") {
+      ok = parse_integer(value, c.stress_iterations);
+    } else if (option == "--exclude-noisy") {
+      std::uint8_t on = 0;
+      ok = parse_integer(value, on) && on <= 1;
+      c.exclude_noisy = on == 1;
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

@@ -16,6 +16,9 @@
 //                           curves of robust need more RAM than the I-a and I-b images have)
 //     --tdoa paper|confident the TDOA rule alone (confident: 1,216 B more arena at I-a;
 //                           fits the I-b image's arena, not the I-a image's)
+//     --stress-iterations N stress-majorization steps after each MDS map (default 0;
+//                           robust 10: dsp/stress_refinement.hpp)
+//     --exclude-noisy 0|1   leave far noisier sensors out of the map (default 0; robust 1)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //
 // Floats (L, E) are decimals of at most 7 significant digits with an exponent within

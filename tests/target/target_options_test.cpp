@@ -72,6 +72,21 @@ TEST(TargetOptions, TdoaSelectsTheRuleAloneAndMethodSetsBoth) {
       << bad.error;
 }
 
+TEST(TargetOptions, StressAndNoiseOptionsOverrideTheMethod) {
+  EXPECT_EQ(parse("image.elf").options.config.stress_iterations, 0);
+  EXPECT_FALSE(parse("image.elf").options.config.exclude_noisy);
+  EXPECT_EQ(parse("image.elf --method robust").options.config.stress_iterations, dsp::kStressSteps);
+  EXPECT_TRUE(parse("image.elf --method robust").options.config.exclude_noisy);
+  const Parsed set = parse("image.elf --stress-iterations 7 --exclude-noisy 1");
+  ASSERT_TRUE(set.ok) << set.error;
+  EXPECT_EQ(set.options.config.stress_iterations, 7);
+  EXPECT_TRUE(set.options.config.exclude_noisy);
+  EXPECT_FALSE(parse("image.elf --method robust --exclude-noisy 0").options.config.exclude_noisy);
+  EXPECT_FALSE(parse("image.elf --exclude-noisy 2").ok);
+  EXPECT_FALSE(parse("image.elf --stress-iterations 300").ok);
+  EXPECT_FALSE(parse("image.elf --stress-iterations x").ok);
+}
+
 TEST(TargetOptions, EveryOption) {
   const Parsed p = parse(
       "image.elf bench --stream /data/ia.csv --dump /tmp/out.txt --steps 3000 --publish-every 0 "
