@@ -122,7 +122,7 @@ def kept_from(rows, reported):
             hi = min(points[k + 1] - 1 if k + 1 < len(points) else end, end)
             if lo <= hi and shown(lo) != truth(lo):
                 last = hi
-        exact = "never" if last == end else last + 1 - begin
+        exact = "never" if last == end else last - begin  # samples, as `bodyschema run` prints
         result[begin] = (grid, exact)
     return result
 

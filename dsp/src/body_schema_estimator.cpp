@@ -143,6 +143,7 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
     if (carver.failed()) return false;
     confident_ = new (place.data()) ConfidentDistance();
     if (!confident_->init(config.sensor_count, config.learning_rate, carver)) return false;
+    confident_->set_full_prominence(full_confidence_prominence(config.window));
   }
   noise_ = nullptr;
   if (config.exclude_noisy) {
@@ -220,7 +221,7 @@ void BodySchemaEstimator::evaluate_slice(std::size_t phase) {
         if (e.valid && confident_ != nullptr) {
           const std::span<const float> r(r_scratch_.data(), lag_count(config_.max_lag));
           const ConfidentTdoa t = confident_tdoa(r, config_.max_lag, e.tdoa, e.similarity,
-                                                 full_confidence_prominence(config_.window));
+                                                 confident_->full_prominence());
           const float s = config_.similarity == Similarity::smoothed_curve
                               ? smoothed_->update(ii, j, r, reference.inv_sd, partner)
                               : map_.smoothed_similarity(ii, j, e.similarity);

@@ -7,9 +7,13 @@ namespace bodyschema::dsp {
 bool StressRefinement::init(std::size_t sensors, std::size_t dims, Arena& arena) {
   if (sensors < 2 || sensors > kMaxSensors || dims < 1 || dims > kMaxDims) return false;
   distances_ = arena.take<float>(sensors * sensors);
-  positions_ = arena.take<float>(sensors * dims);
-  next_ = arena.take<float>(sensors * dims);
+  // kMaxDims columns reserved whatever dims is, as required_bytes() says (and as
+  // PowerIterationMds does): the size depends on n only.
+  const std::span<float> positions = arena.take<float>(sensors * kMaxDims);
+  const std::span<float> next = arena.take<float>(sensors * kMaxDims);
   if (arena.failed()) return false;
+  positions_ = positions.first(sensors * dims);
+  next_ = next.first(sensors * dims);
   n_ = sensors;
   dims_ = dims;
   included_ = ~std::uint64_t{0};

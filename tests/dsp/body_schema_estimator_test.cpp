@@ -23,6 +23,42 @@ std::span<std::byte> aligned(std::vector<std::byte>& v, std::size_t bytes) {
   return {static_cast<std::byte*>(p), bytes};
 }
 
+TEST(BodySchemaEstimator, RequiredBytesIsExactlyWhatInitTakes) {
+  // Fill the arena with a pattern and init with exactly required_bytes(): too few bytes
+  // fail the init, and too many leave the last ones untouched (the R(d) scratch, taken
+  // last and zeroed by the arena, ends the layout).
+  std::size_t checked = 0;
+  for (const std::uint16_t n : {2, 3, 7, 12, 17, 24, 33, 64}) {
+    for (const std::uint8_t dims : {2, 3}) {
+      for (int variant = 0; variant < 6; ++variant) {
+        EstimatorConfig c;
+        c.sensor_count = n;
+        c.window = 40;
+        c.max_lag = 25;
+        c.dims = dims;
+        apply_method(c, variant % 2 == 0 ? Method::paper : Method::robust);
+        if (variant >= 2) c.stress_iterations = variant % 2 == 0 ? 3 : 0;
+        if (variant >= 4) {
+          c.window_cache = true;
+          c.exclude_noisy = variant % 2 == 0;
+          c.tdoa = TdoaRule::confident;
+        }
+        const std::size_t bytes = BodySchemaEstimator::required_bytes(c);
+        std::vector<std::byte> mem(bytes + kArenaAlignment, std::byte{0xAB});
+        const std::span<std::byte> arena = aligned(mem, bytes);
+        BodySchemaEstimator est;
+        ASSERT_EQ(est.init(c, arena), Status::ok) << "n " << n << " variant " << variant;
+        for (std::size_t k = bytes - 4; k < bytes; ++k) {
+          ASSERT_EQ(arena[k], std::byte{0}) << "n " << n << " dims " << int{dims} << " variant "
+                                            << variant << ": required_bytes() over-reserves";
+        }
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 8U * 2U * 6U);
+}
+
 TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
   const EstimatorConfig good;
   EXPECT_EQ(validate(good), Status::ok);

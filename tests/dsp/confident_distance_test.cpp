@@ -138,16 +138,16 @@ TEST(AssessPeak, AgreesWithTheDefinitionOnRandomCurves) {
 TEST(AssessPeak, BadInputGivesNoEvidence) {
   const auto one = bumps({{{-9.0, 0.7, 3.0}}}, 0.1);
   // The argmax out of [-T, T], or a curve shorter than 2T + 1: confidence 0.
-  EXPECT_EQ(confident_tdoa(one, kT, static_cast<std::int16_t>(kT + 1), 0.0f).confidence, 0.0f);
-  EXPECT_EQ(confident_tdoa(one, kT, static_cast<std::int16_t>(-static_cast<int>(kT) - 1), 0.0f)
+  EXPECT_EQ(confident_tdoa(one, kT, static_cast<std::int16_t>(kT + 1), 0.0f, 1.0f).confidence, 0.0f);
+  EXPECT_EQ(confident_tdoa(one, kT, static_cast<std::int16_t>(-static_cast<int>(kT) - 1), 0.0f, 1.0f)
                 .confidence,
             0.0f);
-  EXPECT_EQ(confident_tdoa(std::span<const float>(one).first(kLags - 1), kT, 0, 0.0f).confidence,
+  EXPECT_EQ(confident_tdoa(std::span<const float>(one).first(kLags - 1), kT, 0, 0.0f, 1.0f).confidence,
             0.0f);
   // A longer buffer (the padded scratch) is read only up to 2T + 1.
   std::vector<float> padded = one;
   padded.resize(kLags + 7, 5.0f);
-  EXPECT_EQ(confident_tdoa(padded, kT, -9, 0.1f).lag, -9);
+  EXPECT_EQ(confident_tdoa(padded, kT, -9, 0.1f, 1.0f).lag, -9);
   // One lag: its value, no neighbours.
   const std::vector<float> single{-0.4f};
   const PeakAssessment a = assess_peak(single, 0, kAmbiguityDip, kAmbiguityRatio);
@@ -164,25 +164,26 @@ TEST(AssessPeak, AMaximumOnTheEdgeIsNotInterior) {
 }
 
 TEST(ConfidentTdoa, ConfidenceIsTheProminenceOverTheMeanAndAmbiguityCostsAFactor) {
+  // full_prominence 1: the confidence is the prominence itself.
   const auto one = bumps({{{-9.0, 0.7, 3.0}}}, 0.1);
   float mean = 0.0f;
   for (const float v : one) mean += v;
   mean /= static_cast<float>(one.size());
-  const ConfidentTdoa t = confident_tdoa(one, kT, static_cast<std::int16_t>(-9), mean);
+  const ConfidentTdoa t = confident_tdoa(one, kT, static_cast<std::int16_t>(-9), mean, 1.0f);
   EXPECT_EQ(t.lag, -9);
   EXPECT_FALSE(t.ambiguous);
   EXPECT_NEAR(t.confidence, 0.8f - mean, 1e-3f);
   EXPECT_NEAR(t.magnitude_lags, 9.0f, 1e-3f);
 
   const auto two = bumps({{{-48.0, 0.80, 4.0}}, {{12.0, 0.79, 4.0}}});
-  const ConfidentTdoa u = confident_tdoa(two, kT, static_cast<std::int16_t>(-48), 0.05f);
+  const ConfidentTdoa u = confident_tdoa(two, kT, static_cast<std::int16_t>(-48), 0.05f, 1.0f);
   EXPECT_TRUE(u.ambiguous);
   EXPECT_EQ(u.lag, 12);
   EXPECT_NEAR(u.confidence, kAmbiguityWeight * (0.79f - 0.05f), 1e-3f);
 
   // A flat curve (peak at its mean) carries no evidence.
   const std::vector<float> flat(kLags, 0.3f);
-  EXPECT_EQ(confident_tdoa(flat, kT, 0, 0.3f).confidence, 0.0f);
+  EXPECT_EQ(confident_tdoa(flat, kT, 0, 0.3f, 1.0f).confidence, 0.0f);
 }
 
 TEST(ConfidentTdoa, ConfidenceSaturatesAtTwoStandardErrorsOfTheWindow) {

@@ -20,7 +20,7 @@ struct OwnedMonitor {
     const auto offset =
         (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
     Arena arena({p + offset, NoiseMonitor::required_bytes(n)});
-    ok = monitor.init(n, arena) && !arena.failed();
+    ok = monitor.init(n, arena) && !arena.failed() && arena.used() == NoiseMonitor::required_bytes(n);
   }
   std::vector<std::byte> storage;
   NoiseMonitor monitor;

@@ -29,7 +29,8 @@ struct OwnedRefinement {
     const auto offset =
         (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
     Arena arena({p + offset, StressRefinement::required_bytes(n)});
-    ok = refinement.init(n, dims, arena) && !arena.failed();
+    ok = refinement.init(n, dims, arena) && !arena.failed() &&
+         arena.used() == StressRefinement::required_bytes(n);  // exact, for 2D and 3D
   }
   std::vector<std::byte> storage;
   StressRefinement refinement;
@@ -242,6 +243,78 @@ TEST(StressRefinement, TheEstimatorPublishesItOnlyWhenAsked) {
   const float s_classical = StressRefinement::stress(b.distances(), b.mds().positions(), n, 2, ~std::uint64_t{0});
   const float s_refined = StressRefinement::stress(b.distances(), b.positions(), n, 2, ~std::uint64_t{0});
   EXPECT_LE(s_refined, s_classical);
+  // solve_positions (tools): the converged classical map, then the same refinement.
+  b.solve_positions(2000, 1e-7f);
+  OwnedRefinement r(n, 2);
+  ASSERT_TRUE(r.ok);
+  r.refinement.begin(b.distances(), ~b.excluded_sensors() & ((std::uint64_t{1} << n) - 1U));
+  r.refinement.refine(b.mds().positions(), kStressSteps);
+  for (std::size_t k = 0; k < n * 2; ++k) {
+    EXPECT_EQ(std::bit_cast<std::uint32_t>(b.positions()[k]),
+              std::bit_cast<std::uint32_t>(r.refinement.positions()[k]));
+  }
+}
+
+TEST(StressRefinement, TheEstimatorRefinesWithTheDistancesItsMapWasMadeFrom) {
+  // MDS starts from F-hat at the round's last sample (phase K - 1) and publishes a few
+  // samples later, while F-hat moves on; the refinement must use the matrix of phase
+  // K - 1. Refining the published classical map here, once with that matrix and once
+  // with the one at publication, must give the estimator's positions bit for bit with
+  // the first and not (always) with the second.
+  for (const std::uint8_t dims : {2, 3}) {
+    EstimatorConfig c;
+    c.sensor_count = 9;
+    c.window = 40;
+    c.max_lag = 20;
+    c.dims = dims;
+    c.learning_rate = 0.01f;  // F-hat moves visibly between phase K - 1 and publication
+    c.stress_iterations = 4;
+    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + kArenaAlignment);
+    auto* p = mem.data();
+    const auto offset =
+        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
+    BodySchemaEstimator est;
+    ASSERT_EQ(est.init(c, {p + offset, BodySchemaEstimator::required_bytes(c)}), Status::ok);
+    const std::size_t n = c.sensor_count;
+    const std::uint64_t all = (std::uint64_t{1} << n) - 1U;
+    const auto noise = test::band_limited_noise(4000, 0.8, 13);
+    std::vector<std::uint16_t> frame(n);
+    std::vector<float> at_begin;
+    std::uint64_t mask = all;
+    std::uint64_t updates = 0;
+    std::size_t compared = 0, same_as_begin = 0, same_as_now = 0;
+    for (std::size_t t = 0; t < 3500; ++t) {
+      for (std::size_t k = 0; k < n; ++k) frame[k] = test::to_code(2048 + 600 * noise[t + 2 * k]);
+      est.push(frame);
+      if (est.counters().samples % c.every == 0) {  // phase K - 1: B was just built
+        at_begin.assign(est.distances().begin(), est.distances().end());
+        mask = ~est.excluded_sensors() & all;
+      }
+      if (est.counters().mds_updates == updates) continue;
+      updates = est.counters().mds_updates;
+      if (at_begin.empty()) continue;
+      const auto refine_with = [&](std::span<const float> d) {
+        OwnedRefinement r(n, dims);
+        EXPECT_TRUE(r.ok);
+        r.refinement.begin(d, mask);
+        r.refinement.refine(est.mds().positions(), c.stress_iterations);
+        std::vector<float> out(r.refinement.positions().begin(), r.refinement.positions().end());
+        return out;
+      };
+      const auto bits_equal = [&](const std::vector<float>& x) {
+        for (std::size_t k = 0; k < x.size(); ++k) {
+          if (std::bit_cast<std::uint32_t>(x[k]) != std::bit_cast<std::uint32_t>(est.positions()[k])) return false;
+        }
+        return true;
+      };
+      ++compared;
+      same_as_begin += bits_equal(refine_with(at_begin)) ? 1U : 0U;
+      same_as_now += bits_equal(refine_with(est.distances())) ? 1U : 0U;
+    }
+    ASSERT_GT(compared, 100U);
+    EXPECT_EQ(same_as_begin, compared) << "dims " << int{dims};
+    EXPECT_LT(same_as_now, compared) << "dims " << int{dims} << ": the test cannot tell them apart";
+  }
 }
 
 }  // namespace

@@ -235,12 +235,14 @@ PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant) {
   EXPECT_EQ(est.init(c, {static_cast<std::byte*>(p), bytes}), dsp::Status::ok);
   firmware::ReportSink sink({}, c.dims, {});
   firmware::Application app(sim, sink, est, {.publish_every = 1000, .max_samples = 0});
+  // Judged at every sample, as `bodyschema run` judges it (a wrong span of 20-60
+  // samples falls between rows 100 samples apart). Sample s (1-based) is step s - 1.
   std::uint64_t last_wrong_free = 50000, last_wrong_rejoined = 100000;
   std::size_t free_rows = 0, free_right = 0, re_rows = 0, re_right = 0;
   while (app.step()) {
     const std::uint64_t step = est.counters().samples;
-    if (step % 100 != 0) continue;
-    const bool right = same_partition(est.labels(), sim.partition_at(step - 1).labels);
+    const bool right = est.counters().mds_updates > 0 &&
+                       same_partition(est.labels(), sim.partition_at(step - 1).labels);
     if (step > 50000 && step <= 100000) {
       ++free_rows;
       if (right) ++free_right; else last_wrong_free = step;
@@ -250,7 +252,8 @@ PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant) {
     }
   }
   EXPECT_EQ(est.counters().samples, 150000U);
-  return {last_wrong_free - 50000 + 100, last_wrong_rejoined - 100000 + 100,
+  // Samples after the change until the first one from which it stays right.
+  return {last_wrong_free - 50000, last_wrong_rejoined - 100000,
           static_cast<double>(free_right) / static_cast<double>(free_rows),
           static_cast<double>(re_right) / static_cast<double>(re_rows)};
 }
@@ -258,7 +261,7 @@ PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant) {
 // What the robust similarity (SmoothedCorrelation + NullSimilarity threshold) achieves
 // on Experiment II, against the literal eq. 8 method on the same seed. Measured over
 // 10 seeds (docs/REPRODUCTION.md): right 83-98 % of the free phase, rejoined within
-// 1,100-2,200 steps; the literal method is right under 15 % of the free phase.
+// 1,055-2,115 samples; the literal method is right under 15 % of the free phase.
 TEST(PaperScenarios, IiRobustSimilarityTellsTheTwoRobotsApart) {
   const PartitionTrack robust = track_ii(1, host_sim::MethodVariant::robust);
   const PartitionTrack paper = track_ii(1, host_sim::MethodVariant::paper);

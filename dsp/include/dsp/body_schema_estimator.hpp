@@ -114,7 +114,9 @@ class BodySchemaEstimator {
   /// Brings every pair's sums to the current instant (tests; normally lazy).
   void sync_all() { covariance_.sync_all(); }
 
-  /// Runs MDS on the current F-hat until it converges (tools; bounded by max_iterations).
+  /// Runs MDS on the current F-hat (not path-completed) until it converges (tools;
+  /// bounded by max_iterations), then config().stress_iterations steps of stress
+  /// majorization from it when that is not 0.
   std::size_t solve_positions(std::size_t max_iterations, float tolerance);
 
   [[nodiscard]] bool initialised() const { return initialised_; }
@@ -190,7 +192,7 @@ class BodySchemaEstimator {
   PowerIterationMds mds_;
   Clustering clustering_;
   // In the arena, and only when the configuration uses them: the microcontroller image
-  // with the paper's method pays two pointers.
+  // with the paper's method pays five pointers.
   SmoothedCorrelation* smoothed_ = nullptr;
   NullSimilarity* null_ = nullptr;
   ConfidentDistance* confident_ = nullptr;

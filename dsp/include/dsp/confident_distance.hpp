@@ -21,9 +21,9 @@
 //     eq. 8's, already computed), in units of what a correlation over w samples can
 //     show: c = min(1, p / (2 / sqrt(w))). A peak standing two standard errors of a
 //     correlation coefficient (1 / sqrt(w)) above the mean counts fully, a lower one in
-//     proportion. (Until session 5, c = min(1, p): the clearest shadow edges then
-//     outweighed ordinary evidence several times, which starved the distances the edges
-//     rarely sample; measured in docs/REPRODUCTION.md.)
+//     proportion. (Until session 5, c = min(1, p), which let the most prominent peaks
+//     outweigh merely significant ones several times over; with the stress refinement
+//     the new rule is no worse on any scenario measured, docs/REPRODUCTION.md.)
 // The peak's position is refined to a fraction of a lag by the parabola through it and
 // its two neighbours (|offset| <= 0.5; none at d = +-T).
 //
@@ -53,8 +53,8 @@
 // kPathShare or more are lower bounds and complete() raises them to the shortest path
 // over the others (dsp/path_completion.hpp; docs/DESIGN.md, "partial data").
 //
-// Memory: 3 floats and 1 byte per pair and an n x n scratch (with the object: 1,664 B
-// at I-a, 42,720 B at n = 64). Cost: O(2T + 1) per assessment, O(1) per update, O(n^2)
+// Memory: 4 floats and 1 byte per pair and an n x n scratch (with the object: 1,984 B
+// at I-a, 50,816 B at n = 64). Cost: O(2T + 1) per assessment, O(1) per update, O(n^2)
 // per completion, plus O(n^3) when some pair has no distance or the body is larger
 // than T. Not for an interrupt.
 #pragma once
@@ -120,7 +120,7 @@ struct ConfidentTdoa {
 /// is the prominence over `full_prominence`, at most 1 (the estimator passes
 /// full_confidence_prominence(w); 1: the prominence itself).
 ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std::int16_t tdoa,
-                             float mean, float full_prominence = 1.0f);
+                             float mean, float full_prominence);
 
 /// The prominence from which an evaluation counts fully: kFullConfidenceErrors standard
 /// errors of a correlation coefficient over `window` samples, 2 / sqrt(w) (0.26 at
@@ -135,6 +135,11 @@ class ConfidentDistance {
   }
 
   bool init(std::size_t sensors, float learning_rate, Arena& arena);
+
+  /// The prominence at which an evaluation counts fully (the estimator sets
+  /// full_confidence_prominence(w) once at init; 1 until then).
+  void set_full_prominence(float p) { full_prominence_ = p; }
+  [[nodiscard]] float full_prominence() const { return full_prominence_; }
 
   /// Folds one evaluation of pair (i, j), i != j, into its weighted mean and returns the
   /// pair's D_ij (unchanged when t.confidence <= 0; 0 while the pair has no evidence).
@@ -187,6 +192,7 @@ class ConfidentDistance {
   std::size_t n_ = 0;
   bool larger_than_lags_ = false;
   float rate_ = 0.0f;
+  float full_prominence_ = 1.0f;
 };
 
 }  // namespace bodyschema::dsp

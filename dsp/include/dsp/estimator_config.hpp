@@ -34,7 +34,7 @@ enum class TdoaRule : std::uint8_t {
   paper_argmax,
   /// Weighted by confidence, ambiguous peaks resolved to the short way round, sub-sample
   /// peaks, pairs with no evidence, and far pairs of a body larger than T, completed
-  /// through the others (ConfidentDistance, dsp/confident_distance.hpp); 3 floats and 1
+  /// through the others (ConfidentDistance, dsp/confident_distance.hpp); 4 floats and 1
   /// byte per pair and an n x n scratch.
   confident,
 };
@@ -91,7 +91,7 @@ enum class Method : std::uint8_t {
 };
 
 /// Stress-majorization steps of the robust method: from the classical map, 5 steps
-/// take ~90 % and 10 steps all of the gain 300 steps give (I-a (c), docs/REPRODUCTION.md).
+/// take ~95 % and 10 steps all of the gain 300 steps give (I-a (c), docs/REPRODUCTION.md).
 inline constexpr std::uint8_t kStressSteps = 10;
 
 /// Sets the fields a Method decides (similarity, tdoa, stress_iterations,
