@@ -307,9 +307,11 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
     if (spread) return;
     for (std::size_t v = 0; v < dims; ++v) mds_.update_vector(v, config_.mds_iterations);
     finish_round();
+    if (stress_ != nullptr) stress_->step(stress_->remaining());
     cluster();
     return;
   }
+  if (spread) step_stress(phase);  // steps started at an earlier phase of this round
   if (!spread || !mds_pending_) return;
   const auto phase_of = [this](std::size_t task) {
     return static_cast<std::size_t>((static_cast<unsigned>(round_plan_) >> (4U * task)) & 0xFU);
@@ -317,7 +319,10 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
   for (std::size_t v = 0; v < dims; ++v) {
     if (phase_of(v) == phase) {
       mds_.update_vector(v, config_.mds_iterations);
-      if (v + 1 == dims) finish_round();
+      if (v + 1 == dims) {
+        finish_round();
+        step_stress(phase);  // this phase's share of the refinement it starts
+      }
     }
   }
   if (phase_of(dims) == phase) cluster();
@@ -366,9 +371,20 @@ std::uint64_t BodySchemaEstimator::noisy_sensors() const {
   return noise_->noisy(live);
 }
 
+void BodySchemaEstimator::step_stress(std::size_t phase) {
+  // The refinement of the map published at this round's last eigenvector, spread evenly
+  // over that phase and the ones left before the round's end (K - 1, where the next B is
+  // built and the refinement's distances are replaced): the last of them publishes.
+  if (stress_ == nullptr || stress_->remaining() == 0) return;
+  const std::size_t k = config_.every;
+  const std::size_t phases_left = phase + 1 < k ? k - 1 - phase : 1;
+  const std::size_t left = stress_->remaining();
+  stress_->step((left + phases_left - 1) / phases_left);
+}
+
 void BodySchemaEstimator::finish_round() {
   mds_.finish_update();
-  if (stress_ != nullptr) stress_->refine(mds_.positions(), config_.stress_iterations);
+  if (stress_ != nullptr) stress_->start(mds_.positions(), config_.stress_iterations);
   ++counters_.mds_updates;
 }
 

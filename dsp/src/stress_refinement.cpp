@@ -11,9 +11,13 @@ bool StressRefinement::init(std::size_t sensors, std::size_t dims, Arena& arena)
   // PowerIterationMds does): the size depends on n only.
   const std::span<float> positions = arena.take<float>(sensors * kMaxDims);
   const std::span<float> next = arena.take<float>(sensors * kMaxDims);
+  const std::span<float> published = arena.take<float>(sensors * kMaxDims);
   if (arena.failed()) return false;
   positions_ = positions.first(sensors * dims);
   next_ = next.first(sensors * dims);
+  published_ = published.first(sensors * dims);
+  remaining_ = 0;
+  sensors_in_map_ = 0;
   n_ = sensors;
   dims_ = dims;
   included_ = ~std::uint64_t{0};
@@ -29,8 +33,14 @@ void StressRefinement::begin(std::span<const float> distances, std::uint64_t inc
 }
 
 void StressRefinement::refine(std::span<const float> start, std::size_t steps) {
+  this->start(start, steps);
+  step(steps);
+}
+
+void StressRefinement::start(std::span<const float> start, std::size_t steps) {
   const std::size_t n = n_;
   const std::size_t dims = dims_;
+  remaining_ = 0;
   if (start.size() < n * dims) return;
   std::size_t m = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -38,9 +48,20 @@ void StressRefinement::refine(std::span<const float> start, std::size_t steps) {
     m += in ? 1U : 0U;
     for (std::size_t k = 0; k < dims; ++k) positions_[i * dims + k] = in ? start[i * dims + k] : 0.0f;
   }
-  if (m < 2) return;
-  const float inv_m = 1.0f / static_cast<float>(m);
-  for (std::size_t step = 0; step < steps; ++step) {
+  sensors_in_map_ = m;
+  remaining_ = m < 2 ? 0 : steps;
+  if (remaining_ == 0) {
+    for (std::size_t k = 0; k < n * dims; ++k) published_[k] = positions_[k];
+  }
+}
+
+void StressRefinement::step(std::size_t count) {
+  if (remaining_ == 0) return;
+  const std::size_t n = n_;
+  const std::size_t dims = dims_;
+  const float inv_m = 1.0f / static_cast<float>(sensors_in_map_);
+  const std::size_t steps = count < remaining_ ? count : remaining_;
+  for (std::size_t s = 0; s < steps; ++s) {
     for (float& v : next_) v = 0.0f;
     for (std::size_t i = 0; i < n; ++i) {
       if (!in_map(i)) continue;
@@ -69,6 +90,10 @@ void StressRefinement::refine(std::span<const float> start, std::size_t steps) {
       if (!in_map(i)) continue;
       for (std::size_t k = 0; k < dims; ++k) positions_[i * dims + k] = next_[i * dims + k] * inv_m;
     }
+  }
+  remaining_ -= steps;
+  if (remaining_ == 0) {
+    for (std::size_t k = 0; k < n * dims; ++k) published_[k] = positions_[k];
   }
 }
 

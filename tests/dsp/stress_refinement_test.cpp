@@ -166,6 +166,38 @@ TEST(StressRefinement, ExcludedSensorsAreZeroAndChangeNothing) {
   }
 }
 
+TEST(StressRefinement, StepsInPartsGiveTheSameBitsAndPublishOnlyAtTheEnd) {
+  std::mt19937 rng(17);
+  const std::size_t n = 11;
+  const std::size_t dims = 3;
+  const auto truth = random_layout(n, dims, rng);
+  auto d = distances_of(truth, n, dims);
+  for (float& v : d) v *= 1.0f + 0.1f * std::sin(v);  // not Euclidean
+  const auto start = perturbed(truth, 5.0, rng);
+  const std::uint64_t mask = ((std::uint64_t{1} << n) - 1U) & ~(std::uint64_t{1} << 4U);
+  OwnedRefinement whole(n, dims), parts(n, dims);
+  ASSERT_TRUE(whole.ok && parts.ok);
+  whole.refinement.begin(d, mask);
+  whole.refinement.refine(start, 10);
+  parts.refinement.begin(d, mask);
+  parts.refinement.refine(start, 0);  // publishes the start itself
+  const std::vector<float> before(parts.refinement.positions().begin(), parts.refinement.positions().end());
+  parts.refinement.start(start, 10);
+  for (const std::size_t count : {3U, 3U, 2U}) {
+    parts.refinement.step(count);
+    ASSERT_GT(parts.refinement.remaining(), 0U);
+    for (std::size_t k = 0; k < before.size(); ++k) {
+      ASSERT_EQ(parts.refinement.positions()[k], before[k]) << "published before the last step";
+    }
+  }
+  parts.refinement.step(5);  // more than the 2 left
+  EXPECT_EQ(parts.refinement.remaining(), 0U);
+  for (std::size_t k = 0; k < n * dims; ++k) {
+    EXPECT_EQ(std::bit_cast<std::uint32_t>(parts.refinement.positions()[k]),
+              std::bit_cast<std::uint32_t>(whole.refinement.positions()[k]));
+  }
+}
+
 TEST(StressRefinement, ZeroStepsGiveTheStartAndTheOrientationIsKept) {
   std::mt19937 rng(5);
   const std::size_t n = 12;
@@ -261,12 +293,16 @@ TEST(StressRefinement, TheEstimatorRefinesWithTheDistancesItsMapWasMadeFrom) {
   // K - 1. Refining the published classical map here, once with that matrix and once
   // with the one at publication, must give the estimator's positions bit for bit with
   // the first and not (always) with the second.
-  for (const std::uint8_t dims : {2, 3}) {
+  for (const int variant : {0, 1, 2}) {
+    const std::uint8_t dims = variant == 1 ? 3 : 2;
     EstimatorConfig c;
     c.sensor_count = 9;
     c.window = 40;
     c.max_lag = 20;
     c.dims = dims;
+    // K = 3 < dims + 2: MDS, the refinement and the clustering all at phase K - 1.
+    const bool at_once = variant == 2;
+    if (at_once) c.every = 3;
     c.learning_rate = 0.01f;  // F-hat moves visibly between phase K - 1 and publication
     c.stress_iterations = 4;
     std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + kArenaAlignment);
@@ -290,6 +326,10 @@ TEST(StressRefinement, TheEstimatorRefinesWithTheDistancesItsMapWasMadeFrom) {
         at_begin.assign(est.distances().begin(), est.distances().end());
         mask = ~est.excluded_sensors() & all;
       }
+      // The refinement of the round's map is spread over the phases after MDS publishes
+      // and done by phase K - 2 (the sample before the next B).
+      const std::uint64_t done_phase = at_once ? 0U : c.every - 1U;
+      if (est.counters().samples % c.every != done_phase) continue;
       if (est.counters().mds_updates == updates) continue;
       updates = est.counters().mds_updates;
       if (at_begin.empty()) continue;
@@ -312,8 +352,10 @@ TEST(StressRefinement, TheEstimatorRefinesWithTheDistancesItsMapWasMadeFrom) {
       same_as_now += bits_equal(refine_with(est.distances())) ? 1U : 0U;
     }
     ASSERT_GT(compared, 100U);
-    EXPECT_EQ(same_as_begin, compared) << "dims " << int{dims};
-    EXPECT_LT(same_as_now, compared) << "dims " << int{dims} << ": the test cannot tell them apart";
+    EXPECT_EQ(same_as_begin, compared) << "variant " << variant;
+    if (!at_once) {  // at once, the distances of the moment are the ones of phase K - 1
+      EXPECT_LT(same_as_now, compared) << "variant " << variant << ": the test cannot tell them apart";
+    }
   }
 }
 

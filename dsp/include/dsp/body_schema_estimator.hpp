@@ -184,6 +184,7 @@ class BodySchemaEstimator {
   void round_step(std::size_t phase);
   [[nodiscard]] std::uint64_t healthy_sensors() const;
   void finish_round();
+  void step_stress(std::size_t phase);
   void cluster();
 
   EstimatorConfig config_{};

@@ -19,9 +19,13 @@
 // Measured (docs/REPRODUCTION.md, 10 seeds): I-a (c) Procrustes 0.161 -> 0.143 at 2,000
 // steps and 0.116 -> 0.106 at 8,000; I-a (b) 0.083 -> 0.073 at 8,000.
 //
-// Memory: n^2 + 2 n kMaxDims floats (the distances of the update, the positions and the
-// next step). Cost: O(n^2 dims) per step, one square root and one division per pair.
-// Not for an interrupt: the estimator runs it where MDS publishes.
+// The steps can be run a few at a time (start(), step()): the estimator spreads them over
+// the samples between MDS publishing a map and the round's end, so that no sample pays
+// for all of them; positions() changes only when the last step is done.
+//
+// Memory: n^2 + 3 n kMaxDims floats (the distances of the update, the iterate, the next
+// step, the published map). Cost: O(n^2 dims) per step, one square root and one division
+// per pair. Not for an interrupt.
 #pragma once
 
 #include <cstddef>
@@ -36,7 +40,7 @@ namespace bodyschema::dsp {
 class StressRefinement {
  public:
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
-    return arena_bytes<float>(sensors * sensors) + 2 * arena_bytes<float>(sensors * kMaxDims);
+    return arena_bytes<float>(sensors * sensors) + 3 * arena_bytes<float>(sensors * kMaxDims);
   }
 
   bool init(std::size_t sensors, std::size_t dims, Arena& arena);
@@ -48,10 +52,19 @@ class StressRefinement {
   /// `steps` Guttman transforms from `start` (n x dims, row-major: the classical map);
   /// the result is positions(). Excluded sensors get position 0. With steps = 0, or
   /// fewer than two sensors in the map, the result is `start` (excluded ones zeroed).
+  /// The same as start(start, steps) and then step(steps).
   void refine(std::span<const float> start, std::size_t steps);
 
-  /// n x dims, row-major, in the units of the distances.
-  [[nodiscard]] std::span<const float> positions() const { return positions_; }
+  /// refine() in parts: start() takes the start and the number of steps, each step()
+  /// runs up to `count` of those left; the last one publishes positions(), bit for bit
+  /// what refine() gives. positions() keep the previous result until then.
+  void start(std::span<const float> start, std::size_t steps);
+  void step(std::size_t count);
+  /// Steps started and not yet run.
+  [[nodiscard]] std::size_t remaining() const { return remaining_; }
+
+  /// n x dims, row-major, in the units of the distances: the last finished refinement.
+  [[nodiscard]] std::span<const float> positions() const { return published_; }
 
   /// sum_{i<j} (D_ij - |x_i - x_j|)^2 over the sensors in `included` (tests, tools).
   [[nodiscard]] static float stress(std::span<const float> distances,
@@ -64,6 +77,9 @@ class StressRefinement {
   std::span<float> distances_{};
   std::span<float> positions_{};
   std::span<float> next_{};
+  std::span<float> published_{};
+  std::size_t remaining_ = 0;
+  std::size_t sensors_in_map_ = 0;
   std::uint64_t included_ = ~std::uint64_t{0};
   std::size_t n_ = 0;
   std::size_t dims_ = 0;
