@@ -22,7 +22,9 @@
 // deadline holds on a microcontroller without a burst every K samples. At the end of
 // each round (u mod K == K - 1) MDS starts from the current F-hat; its eigenvectors
 // are iterated one per sample in the next round's first `dims` samples and the
-// clustering of R-hat follows at sample `dims` (all at once when K < dims + 2). Outputs describe the reference instant t = u - T (see LagCovariance).
+// clustering of R-hat follows at sample `dims` (all at once when K < dims + 2); the
+// stress refinement (config.stress_iterations) is spread over the samples after the
+// last eigenvector, up to the round's end. Outputs describe the reference instant t = u - T (see LagCovariance).
 //
 // Bad input: a frame with the wrong number of codes is counted (frames_rejected) and
 // ignored; codes above full scale are clamped and counted (codes_clamped).
