@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dsp/body_schema_estimator.hpp"
+#include "support/arena.hpp"
 #include "support/signals.hpp"
 
 namespace bodyschema::dsp {
@@ -16,10 +17,7 @@ namespace {
 
 struct OwnedMonitor {
   explicit OwnedMonitor(std::size_t n) : storage(NoiseMonitor::required_bytes(n) + kArenaAlignment) {
-    auto* p = storage.data();
-    const auto offset =
-        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
-    Arena arena({p + offset, NoiseMonitor::required_bytes(n)});
+    Arena arena(test::aligned_arena(storage, NoiseMonitor::required_bytes(n)));
     ok = monitor.init(n, arena) && !arena.failed() && arena.used() == NoiseMonitor::required_bytes(n);
   }
   std::vector<std::byte> storage;
@@ -119,12 +117,9 @@ TEST(NoiseMonitor, TheRobustEstimatorLeavesANoisySensorOutAndThePaperDoesNot) {
     c.max_lag = 30;
     apply_method(c, robust ? Method::robust : Method::paper);
     c.null_shift = 10;
-    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + kArenaAlignment);
-    auto* p = mem.data();
-    const auto offset =
-        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
+    std::vector<std::byte> mem = test::storage_for(BodySchemaEstimator::required_bytes(c));
     BodySchemaEstimator est;
-    ASSERT_EQ(est.init(c, {p + offset, BodySchemaEstimator::required_bytes(c)}), Status::ok);
+    ASSERT_EQ(est.init(c, test::aligned_arena(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
     for (const auto& row : f) est.push(row);
     ASSERT_GT(est.counters().mds_updates, 0U);
     if (robust) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dsp/body_schema_estimator.hpp"
+#include "support/arena.hpp"
 #include "support/signals.hpp"
 
 #include "support/layouts.hpp"
@@ -25,10 +26,7 @@ using test::procrustes;
 struct OwnedRefinement {
   OwnedRefinement(std::size_t n, std::size_t dims)
       : storage(StressRefinement::required_bytes(n) + kArenaAlignment) {
-    auto* p = storage.data();
-    const auto offset =
-        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
-    Arena arena({p + offset, StressRefinement::required_bytes(n)});
+    Arena arena(test::aligned_arena(storage, StressRefinement::required_bytes(n)));
     ok = refinement.init(n, dims, arena) && !arena.failed() &&
          arena.used() == StressRefinement::required_bytes(n);  // exact, for 2D and 3D
   }
@@ -239,18 +237,12 @@ TEST(StressRefinement, TheEstimatorPublishesItOnlyWhenAsked) {
   refined.stress_iterations = kStressSteps;
   EXPECT_EQ(BodySchemaEstimator::required_bytes(refined) - BodySchemaEstimator::required_bytes(plain),
             arena_bytes<std::byte>(sizeof(StressRefinement)) + StressRefinement::required_bytes(8));
-  const auto aligned = [](std::vector<std::byte>& v, std::size_t bytes) {
-    auto* p = v.data();
-    const auto offset =
-        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
-    return std::span<std::byte>(p + offset, bytes);
-  };
-  std::vector<std::byte> mem_a(BodySchemaEstimator::required_bytes(plain) + kArenaAlignment);
-  std::vector<std::byte> mem_b(BodySchemaEstimator::required_bytes(refined) + kArenaAlignment);
+  std::vector<std::byte> mem_a = test::storage_for(BodySchemaEstimator::required_bytes(plain));
+  std::vector<std::byte> mem_b = test::storage_for(BodySchemaEstimator::required_bytes(refined));
   BodySchemaEstimator a;
   BodySchemaEstimator b;
-  ASSERT_EQ(a.init(plain, aligned(mem_a, BodySchemaEstimator::required_bytes(plain))), Status::ok);
-  ASSERT_EQ(b.init(refined, aligned(mem_b, BodySchemaEstimator::required_bytes(refined))), Status::ok);
+  ASSERT_EQ(a.init(plain, test::aligned_arena(mem_a, BodySchemaEstimator::required_bytes(plain))), Status::ok);
+  ASSERT_EQ(b.init(refined, test::aligned_arena(mem_b, BodySchemaEstimator::required_bytes(refined))), Status::ok);
   const std::size_t n = plain.sensor_count;
   const auto noise = test::band_limited_noise(4000, 0.8, 9);
   std::vector<std::uint16_t> frame(n);
@@ -305,12 +297,9 @@ TEST(StressRefinement, TheEstimatorRefinesWithTheDistancesItsMapWasMadeFrom) {
     if (at_once) c.every = 3;
     c.learning_rate = 0.01f;  // F-hat moves visibly between phase K - 1 and publication
     c.stress_iterations = 4;
-    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + kArenaAlignment);
-    auto* p = mem.data();
-    const auto offset =
-        (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
+    std::vector<std::byte> mem = test::storage_for(BodySchemaEstimator::required_bytes(c));
     BodySchemaEstimator est;
-    ASSERT_EQ(est.init(c, {p + offset, BodySchemaEstimator::required_bytes(c)}), Status::ok);
+    ASSERT_EQ(est.init(c, test::aligned_arena(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
     const std::size_t n = c.sensor_count;
     const std::uint64_t all = (std::uint64_t{1} << n) - 1U;
     const auto noise = test::band_limited_noise(4000, 0.8, 13);

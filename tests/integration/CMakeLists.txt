@@ -31,4 +31,5 @@ set_tests_properties(paper_scenarios_ii_bar PROPERTIES LABELS "integration;known
 # measuring the clustering's transient wrong partitions (tools/ii_transients.py).
 add_executable(ii_partitions ii_partitions.cpp)
 target_link_libraries(ii_partitions PRIVATE bodyschema::host_sim)
+target_include_directories(ii_partitions PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 bodyschema_warnings(ii_partitions)

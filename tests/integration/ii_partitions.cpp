@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "support/arena.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "host_sim/method_config.hpp"
 #include "host_sim/scenario.hpp"
@@ -66,12 +67,9 @@ int main(int argc, char** argv) {
   host_sim::SimulatedSource sim(scenario, seed);
   const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);
-  std::vector<std::byte> mem(bytes + dsp::kArenaAlignment);
-  void* p = mem.data();
-  std::size_t space = mem.size();
-  std::align(dsp::kArenaAlignment, bytes, p, space);
+  std::vector<std::byte> mem = test::storage_for(bytes);
   dsp::BodySchemaEstimator est;
-  if (est.init(c, {static_cast<std::byte*>(p), bytes}) != dsp::Status::ok) return 1;
+  if (est.init(c, test::aligned_arena(mem, bytes)) != dsp::Status::ok) return 1;
 
   const std::size_t n = sim.sensor_count();
   std::vector<char> edge_on(n * n, 0);

@@ -12,6 +12,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "support/arena.hpp"
 #include "app/application.hpp"
 #include "dsp/body_schema_estimator.hpp"
 #include "hal/replay/csv_replay_source.hpp"
@@ -41,12 +42,9 @@ Outcome run_on(hal::SampleSource& source, const host_sim::Scenario& scenario, st
       truth[i * c.dims + d] = static_cast<float>(t[i].position_m[static_cast<Eigen::Index>(d)]);
 
   const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);
-  std::vector<std::byte> mem(bytes + dsp::kArenaAlignment);
-  void* p = mem.data();
-  std::size_t space = mem.size();
-  std::align(dsp::kArenaAlignment, bytes, p, space);
+  std::vector<std::byte> mem = test::storage_for(bytes);
   dsp::BodySchemaEstimator est;
-  EXPECT_EQ(est.init(c, {static_cast<std::byte*>(p), bytes}), dsp::Status::ok);
+  EXPECT_EQ(est.init(c, test::aligned_arena(mem, bytes)), dsp::Status::ok);
   firmware::ReportSink sink(truth, c.dims, {});
   firmware::Application app(source, sink, est, {.publish_every = 100, .max_samples = 0});
   EXPECT_EQ(app.run(), firmware::StopReason::end_of_stream);
@@ -227,12 +225,9 @@ PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant) {
   host_sim::SimulatedSource sim(scenario, seed);
   const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);
-  std::vector<std::byte> mem(bytes + dsp::kArenaAlignment);
-  void* p = mem.data();
-  std::size_t space = mem.size();
-  std::align(dsp::kArenaAlignment, bytes, p, space);
+  std::vector<std::byte> mem = test::storage_for(bytes);
   dsp::BodySchemaEstimator est;
-  EXPECT_EQ(est.init(c, {static_cast<std::byte*>(p), bytes}), dsp::Status::ok);
+  EXPECT_EQ(est.init(c, test::aligned_arena(mem, bytes)), dsp::Status::ok);
   firmware::ReportSink sink({}, c.dims, {});
   firmware::Application app(sim, sink, est, {.publish_every = 1000, .max_samples = 0});
   // Judged at every sample, as `bodyschema run` judges it (a wrong span of 20-60
