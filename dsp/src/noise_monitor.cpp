@@ -27,7 +27,7 @@ void NoiseMonitor::push(std::span<const std::uint16_t> codes) {
       if (change > q) {
         q *= kStep;
       } else if (change < q) {
-        q /= kStep;
+        q *= kInverseStep;  // a multiply, not a division per sensor and sample
       }
       level_[k] = q < kFloor ? kFloor : q;
     }

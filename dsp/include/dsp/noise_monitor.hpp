@@ -32,6 +32,7 @@ namespace bodyschema::dsp {
 class NoiseMonitor {
  public:
   static constexpr float kStep = 1.0f + 1.0f / 128.0f;  ///< the tracker's factor per sample
+  static constexpr float kInverseStep = 1.0f / kStep;
   static constexpr float kNoisyRatio = 4.0f;
   static constexpr float kFloor = 0.5f;  ///< q never falls below this (codes)
   /// Samples before any sensor is judged: the tracker climbs from 1 code to about 760
