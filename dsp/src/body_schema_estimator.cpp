@@ -150,7 +150,10 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
     const std::span<std::byte> place = carver.take<std::byte>(sizeof(NoiseMonitor));
     if (carver.failed()) return false;
     noise_ = new (place.data()) NoiseMonitor();
-    if (!noise_->init(config.sensor_count, carver)) return false;
+    if (!noise_->init(config.sensor_count, static_cast<std::uint16_t>((1U << config.adc_bits) - 1U),
+                      carver)) {
+      return false;
+    }
   }
   stress_ = nullptr;
   if (config.stress_iterations != 0) {
@@ -401,6 +404,7 @@ std::size_t BodySchemaEstimator::solve_positions(std::size_t max_iterations, flo
     return 0;
   }
   const std::size_t used = mds_.solve(map_.distances(), max_iterations, tolerance);
+  mds_pending_ = false;  // B was replaced: this round's remaining vector work is void
   if (stress_ != nullptr) {
     stress_->begin(map_.distances(), mds_.included_mask());
     stress_->refine(mds_.positions(), config_.stress_iterations);

@@ -6,7 +6,7 @@
 
 namespace bodyschema::dsp {
 
-bool NoiseMonitor::init(std::size_t sensors, Arena& arena) {
+bool NoiseMonitor::init(std::size_t sensors, std::uint16_t full_scale, Arena& arena) {
   if (sensors < 1 || sensors > kMaxSensors) return false;
   level_ = arena.take<float>(sensors);
   previous_ = arena.take<std::uint16_t>(sensors);
@@ -14,6 +14,7 @@ bool NoiseMonitor::init(std::size_t sensors, Arena& arena) {
   for (float& q : level_) q = 1.0f;
   for (std::uint16_t& c : previous_) c = 0;
   samples_ = 0;
+  full_scale_ = full_scale;
   return true;
 }
 
@@ -21,7 +22,8 @@ void NoiseMonitor::push(std::span<const std::uint16_t> codes) {
   if (codes.size() != level_.size()) return;
   if (samples_ > 0) {
     for (std::size_t k = 0; k < codes.size(); ++k) {
-      const int diff = int{codes[k]} - int{previous_[k]};
+      const std::uint16_t code = codes[k] > full_scale_ ? full_scale_ : codes[k];
+      const int diff = int{code} - int{previous_[k]};
       const auto change = static_cast<float>(diff < 0 ? -diff : diff);
       float q = level_[k];
       if (change > q) {
@@ -32,7 +34,9 @@ void NoiseMonitor::push(std::span<const std::uint16_t> codes) {
       level_[k] = q < kFloor ? kFloor : q;
     }
   }
-  for (std::size_t k = 0; k < codes.size(); ++k) previous_[k] = codes[k];
+  for (std::size_t k = 0; k < codes.size(); ++k) {
+    previous_[k] = codes[k] > full_scale_ ? full_scale_ : codes[k];
+  }
   if (samples_ < kWarmup) ++samples_;
 }
 

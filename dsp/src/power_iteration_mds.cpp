@@ -571,6 +571,7 @@ void PowerIterationMds::finish() {
       positions_[i * dims_ + k] = v[i] * scale;
     }
   }
+  published_included_ = included_;
   has_solution_ = true;
 }
 

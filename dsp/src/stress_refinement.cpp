@@ -21,6 +21,7 @@ bool StressRefinement::init(std::size_t sensors, std::size_t dims, Arena& arena)
   n_ = sensors;
   dims_ = dims;
   included_ = ~std::uint64_t{0};
+  published_included_ = ~std::uint64_t{0};
   for (float& v : distances_) v = 0.0f;
   for (float& v : positions_) v = 0.0f;
   return true;
@@ -52,6 +53,7 @@ void StressRefinement::start(std::span<const float> start, std::size_t steps) {
   remaining_ = m < 2 ? 0 : steps;
   if (remaining_ == 0) {
     for (std::size_t k = 0; k < n * dims; ++k) published_[k] = positions_[k];
+    published_included_ = included_;
   }
 }
 
@@ -94,6 +96,7 @@ void StressRefinement::step(std::size_t count) {
   remaining_ -= steps;
   if (remaining_ == 0) {
     for (std::size_t k = 0; k < n * dims; ++k) published_[k] = positions_[k];
+    published_included_ = included_;
   }
 }
 

@@ -156,6 +156,16 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
   // Targets default to the paper's similarity: it is what fits the images' RAM.
   c.similarity = dsp::Similarity::paper_mean;
   c.event_capacity = 0;  // counted, not kept: the images' RAM
+  // --method first, wherever it is, so that the options it decides (--tdoa,
+  // --stress-iterations, --exclude-noisy) override it in any order, as on the host.
+  for (std::size_t m = k; m + 1 < count; m += 2) {
+    if (std::string_view(tokens[m]) != "--method") continue;
+    if (std::string_view(tokens[m + 1]) == "paper") {
+      dsp::apply_method(c, dsp::Method::paper);
+    } else if (std::string_view(tokens[m + 1]) == "robust") {
+      dsp::apply_method(c, dsp::Method::robust);
+    }  // anything else is refused below
+  }
   for (; k < count; ++k) {
     const std::string_view option(tokens[k]);
     if (k + 1 >= count) return err.fail("option '", option, "' needs a value");
@@ -181,12 +191,8 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       ok = parse_integer(value, c.max_lag);
     } else if (option == "--every") {
       ok = parse_integer(value, c.every);
-    } else if (option == "--method") {
-      if (std::string_view(value) == "paper") {
-        dsp::apply_method(c, dsp::Method::paper);
-      } else if (std::string_view(value) == "robust") {
-        dsp::apply_method(c, dsp::Method::robust);
-      } else {
+    } else if (option == "--method") {  // applied before this loop
+      if (std::string_view(value) != "paper" && std::string_view(value) != "robust") {
         return err.fail("--method '", value, "': expected paper or robust");
       }
     } else if (option == "--tdoa") {

@@ -19,6 +19,7 @@
 //     --stress-iterations N stress-majorization steps after each MDS map (default 0;
 //                           robust 10: dsp/stress_refinement.hpp)
 //     --exclude-noisy 0|1   leave far noisier sensors out of the map (default 0; robust 1)
+//                           (--method is applied first, so these override it in any order)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //
 // Floats (L, E) are decimals of at most 7 significant digits with an exponent within

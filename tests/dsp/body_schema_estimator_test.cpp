@@ -27,7 +27,6 @@ TEST(BodySchemaEstimator, RequiredBytesIsExactlyWhatInitTakes) {
   // Fill the arena with a pattern and init with exactly required_bytes(): too few bytes
   // fail the init, and too many leave the last ones untouched (the R(d) scratch, taken
   // last and zeroed by the arena, ends the layout).
-  std::size_t checked = 0;
   for (const std::uint16_t n : {2, 3, 7, 12, 17, 24, 33, 64}) {
     for (const std::uint8_t dims : {2, 3}) {
       for (int variant = 0; variant < 6; ++variant) {
@@ -52,11 +51,9 @@ TEST(BodySchemaEstimator, RequiredBytesIsExactlyWhatInitTakes) {
           ASSERT_EQ(arena[k], std::byte{0}) << "n " << n << " dims " << int{dims} << " variant "
                                             << variant << ": required_bytes() over-reserves";
         }
-        ++checked;
       }
     }
   }
-  EXPECT_EQ(checked, 8U * 2U * 6U);
 }
 
 TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {

@@ -18,7 +18,7 @@ namespace {
 struct OwnedMonitor {
   explicit OwnedMonitor(std::size_t n) : storage(NoiseMonitor::required_bytes(n) + kArenaAlignment) {
     Arena arena(test::aligned_arena(storage, NoiseMonitor::required_bytes(n)));
-    ok = monitor.init(n, arena) && !arena.failed() && arena.used() == NoiseMonitor::required_bytes(n);
+    ok = monitor.init(n, 4095, arena) && !arena.failed() && arena.used() == NoiseMonitor::required_bytes(n);
   }
   std::vector<std::byte> storage;
   NoiseMonitor monitor;
@@ -100,6 +100,17 @@ TEST(NoiseMonitor, DeadSensorsDoNotDragTheMedianDown) {
   const std::uint64_t live = 0xF0;
   EXPECT_EQ(o.monitor.noisy(live), 0U);
   EXPECT_EQ(o.monitor.level(0), NoiseMonitor::kFloor);
+  // Codes above full scale count as full scale, as the estimator clamps them: a glitch
+  // to 65535 moves the tracker like a step to 4095.
+  OwnedMonitor g(2), h(2);
+  ASSERT_TRUE(g.ok && h.ok);
+  for (int t = 0; t < 50; ++t) {
+    const std::uint16_t glitch[2] = {t % 2 == 0 ? std::uint16_t{100} : std::uint16_t{65535}, 100};
+    const std::uint16_t clamped[2] = {t % 2 == 0 ? std::uint16_t{100} : std::uint16_t{4095}, 100};
+    g.monitor.push(glitch);
+    h.monitor.push(clamped);
+  }
+  EXPECT_EQ(g.monitor.level(0), h.monitor.level(0));
   // A wrong-sized frame is ignored.
   const float before = o.monitor.level(5);
   const std::vector<std::uint16_t> short_frame(3, 4000);

@@ -271,7 +271,7 @@ TEST(StressRefinement, TheEstimatorPublishesItOnlyWhenAsked) {
   b.solve_positions(2000, 1e-7f);
   OwnedRefinement r(n, 2);
   ASSERT_TRUE(r.ok);
-  r.refinement.begin(b.distances(), ~b.excluded_sensors() & ((std::uint64_t{1} << n) - 1U));
+  r.refinement.begin(b.distances(), b.mds().included_mask());
   r.refinement.refine(b.mds().positions(), kStressSteps);
   for (std::size_t k = 0; k < n * 2; ++k) {
     EXPECT_EQ(std::bit_cast<std::uint32_t>(b.positions()[k]),
@@ -313,7 +313,7 @@ TEST(StressRefinement, TheEstimatorRefinesWithTheDistancesItsMapWasMadeFrom) {
       est.push(frame);
       if (est.counters().samples % c.every == 0) {  // phase K - 1: B was just built
         at_begin.assign(est.distances().begin(), est.distances().end());
-        mask = ~est.excluded_sensors() & all;
+        mask = est.mds().included_mask() & all;  // the mask of the update just begun
       }
       // The refinement of the round's map is spread over the phases after MDS publishes
       // and done by phase K - 2 (the sample before the next B).

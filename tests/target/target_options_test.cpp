@@ -82,6 +82,10 @@ TEST(TargetOptions, StressAndNoiseOptionsOverrideTheMethod) {
   EXPECT_EQ(set.options.config.stress_iterations, 7);
   EXPECT_TRUE(set.options.config.exclude_noisy);
   EXPECT_FALSE(parse("image.elf --method robust --exclude-noisy 0").options.config.exclude_noisy);
+  // In any order: --method is applied first.
+  EXPECT_EQ(parse("image.elf --stress-iterations 7 --method robust").options.config.stress_iterations, 7);
+  EXPECT_FALSE(parse("image.elf --exclude-noisy 0 --method robust").options.config.exclude_noisy);
+  EXPECT_EQ(parse("image.elf --tdoa paper --method robust").options.config.tdoa, dsp::TdoaRule::paper_argmax);
   EXPECT_FALSE(parse("image.elf --exclude-noisy 2").ok);
   EXPECT_FALSE(parse("image.elf --stress-iterations 300").ok);
   EXPECT_FALSE(parse("image.elf --stress-iterations x").ok);

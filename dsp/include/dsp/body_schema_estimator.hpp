@@ -24,7 +24,7 @@
 // are iterated one per sample in the next round's first `dims` samples and the
 // clustering of R-hat follows at sample `dims` (all at once when K < dims + 2); the
 // stress refinement (config.stress_iterations) is spread over the samples after the
-// last eigenvector, up to the round's end. Outputs describe the reference instant t = u - T (see LagCovariance).
+// last eigenvector, up to phase K - 2. Outputs describe the reference instant t = u - T (see LagCovariance).
 //
 // Bad input: a frame with the wrong number of codes is counted (frames_rejected) and
 // ignored; codes above full scale are clamped and counted (codes_clamped).
@@ -118,7 +118,9 @@ class BodySchemaEstimator {
 
   /// Runs MDS on the current F-hat (not path-completed) until it converges (tools;
   /// bounded by max_iterations), then config().stress_iterations steps of stress
-  /// majorization from it when that is not 0.
+  /// majorization from it when that is not 0. It replaces the round's MDS work in
+  /// progress (B, the pending eigenvectors and refinement steps, and so that round's
+  /// clustering): the next round starts afresh.
   std::size_t solve_positions(std::size_t max_iterations, float tolerance);
 
   [[nodiscard]] bool initialised() const { return initialised_; }
@@ -149,7 +151,9 @@ class BodySchemaEstimator {
   [[nodiscard]] std::uint64_t excluded_sensors() const {
     const std::uint64_t all =
         config_.sensor_count >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << config_.sensor_count) - 1U;
-    return ~mds_.included_mask() & all;
+    // The mask of the map positions() publishes, not of the update in progress.
+    const std::uint64_t in_map = stress_ != nullptr ? stress_->published_mask() : mds_.published_mask();
+    return ~in_map & all;
   }
   /// Bit k set: sensor k is far noisier than the others now (NoiseMonitor, among the
   /// sensors whose window is not flat); 0 unless config().exclude_noisy.

@@ -43,7 +43,8 @@ class NoiseMonitor {
     return arena_bytes<float>(sensors) + arena_bytes<std::uint16_t>(sensors);
   }
 
-  bool init(std::size_t sensors, Arena& arena);
+  /// full_scale: the largest code; larger ones count as it (as the estimator clamps them).
+  bool init(std::size_t sensors, std::uint16_t full_scale, Arena& arena);
 
   /// One frame of codes (as many as sensors; anything else is ignored).
   void push(std::span<const std::uint16_t> codes);
@@ -59,6 +60,7 @@ class NoiseMonitor {
   std::span<float> level_{};
   std::span<std::uint16_t> previous_{};
   std::uint32_t samples_ = 0;
+  std::uint16_t full_scale_ = 0xFFFF;
 };
 
 }  // namespace bodyschema::dsp

@@ -77,6 +77,8 @@ class PowerIterationMds {
   /// results are the same floats either way). Takes effect at the next (begin_)update.
   void set_column_product(bool on) { use_columns_ = on && !columns_.empty(); }
   [[nodiscard]] std::uint64_t included_mask() const { return included_; }
+  /// The mask of the solution positions() hold (included_mask() of the last finish).
+  [[nodiscard]] std::uint64_t published_mask() const { return published_included_; }
   void update_vector(std::size_t k, std::size_t iterations) { iterate(k, iterations, 0.0f); }
   void finish_update() { finish(); }
 
@@ -123,6 +125,7 @@ class PowerIterationMds {
   std::span<float> positions_{};  // n x dims
   std::span<float> work_{};       // n
   std::uint64_t included_ = ~std::uint64_t{0};
+  std::uint64_t published_included_ = ~std::uint64_t{0};
   std::span<float> previous_{};   // n
   float eigenvalues_[kMaxDims] = {0.f, 0.f, 0.f};
   std::size_t n_ = 0;

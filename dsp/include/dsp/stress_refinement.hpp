@@ -62,6 +62,8 @@ class StressRefinement {
   void step(std::size_t count);
   /// Steps started and not yet run.
   [[nodiscard]] std::size_t remaining() const { return remaining_; }
+  /// The sensors in the map positions() holds (begin()'s mask at its publication).
+  [[nodiscard]] std::uint64_t published_mask() const { return published_included_; }
 
   /// n x dims, row-major, in the units of the distances: the last finished refinement.
   [[nodiscard]] std::span<const float> positions() const { return published_; }
@@ -81,6 +83,7 @@ class StressRefinement {
   std::size_t remaining_ = 0;
   std::size_t sensors_in_map_ = 0;
   std::uint64_t included_ = ~std::uint64_t{0};
+  std::uint64_t published_included_ = ~std::uint64_t{0};
   std::size_t n_ = 0;
   std::size_t dims_ = 0;
 };
