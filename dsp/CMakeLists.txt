@@ -15,6 +15,7 @@ add_library(bodyschema_dsp STATIC
   src/confident_distance.cpp
   src/power_iteration_mds.cpp
   src/stress_refinement.cpp
+  src/similarity_distance.cpp
   src/noise_monitor.cpp
   src/clustering.cpp
   src/body_schema_estimator.cpp

@@ -49,6 +49,7 @@ std::uint16_t plan_round(const EstimatorConfig& c) {
     previous_j = begin < end ? j : previous_j;
   }
   load[k - 1] += 18 * n * n;  // double centring
+  if (c.similarity_distances) load[k - 1] += 60 * pairs;  // SimilarityDistance::blend
   std::size_t vector_cost[kMaxDims] = {};
   for (std::size_t v = 0; v < dims; ++v) {
     vector_cost[v] = std::size_t{c.mds_iterations} * n * (11 * n + 22 * v) + 200;
@@ -125,7 +126,8 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
                     std::is_trivially_destructible_v<NullSimilarity> &&
                     std::is_trivially_destructible_v<ConfidentDistance> &&
                     std::is_trivially_destructible_v<StressRefinement> &&
-                    std::is_trivially_destructible_v<NoiseMonitor>,
+                    std::is_trivially_destructible_v<NoiseMonitor> &&
+                    std::is_trivially_destructible_v<SimilarityDistance>,
                 "they live in the arena and are never destroyed");
   smoothed_ = nullptr;
   null_ = nullptr;
@@ -161,6 +163,13 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
     if (carver.failed()) return false;
     stress_ = new (place.data()) StressRefinement();
     if (!stress_->init(config.sensor_count, config.dims, carver)) return false;
+  }
+  blend_ = nullptr;
+  if (config.similarity_distances) {
+    const std::span<std::byte> place = carver.take<std::byte>(sizeof(SimilarityDistance));
+    if (carver.failed()) return false;
+    blend_ = new (place.data()) SimilarityDistance();
+    if (!blend_->init(config.sensor_count, carver)) return false;
   }
   if (uses_null(config)) {
     const std::span<std::byte> place = carver.take<std::byte>(sizeof(NullSimilarity));
@@ -301,9 +310,11 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
   if (phase + 1 == k) {
     if (!covariance_.ready()) return;
     mds_.set_included(healthy_sensors());
-    const std::span<const float> d =
-        confident_ != nullptr ? confident_->complete(map_.distances(), mds_.included_mask())
-                              : map_.distances();
+    // The blend first, so that completion's paths step over blended pairs and the far
+    // pairs of a body larger than T (whose similarity has faded too) become paths.
+    std::span<const float> d = map_.distances();
+    if (blend_ != nullptr) d = blend_->blend(d, map_.similarities(), mds_.included_mask());
+    if (confident_ != nullptr) d = confident_->complete(d, mds_.included_mask());
     mds_.begin_update(d);
     if (stress_ != nullptr) stress_->begin(d, mds_.included_mask());
     mds_pending_ = true;

@@ -157,7 +157,7 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
   c.similarity = dsp::Similarity::paper_mean;
   c.event_capacity = 0;  // counted, not kept: the images' RAM
   // --method first, wherever it is, so that the options it decides (--tdoa,
-  // --stress-iterations, --exclude-noisy) override it in any order, as on the host.
+  // --stress-iterations, --exclude-noisy, --similarity-distances) override it in any order, as on the host.
   for (std::size_t m = k; m + 1 < count; m += 2) {
     if (std::string_view(tokens[m]) != "--method") continue;
     if (std::string_view(tokens[m + 1]) == "paper") {
@@ -209,6 +209,10 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       std::uint8_t on = 0;
       ok = parse_integer(value, on) && on <= 1;
       c.exclude_noisy = on == 1;
+    } else if (option == "--similarity-distances") {
+      std::uint8_t on = 0;
+      ok = parse_integer(value, on) && on <= 1;
+      c.similarity_distances = on == 1;
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

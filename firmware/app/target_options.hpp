@@ -19,6 +19,8 @@
 //     --stress-iterations N stress-majorization steps after each MDS map (default 0;
 //                           robust 10: dsp/stress_refinement.hpp)
 //     --exclude-noisy 0|1   leave far noisier sensors out of the map (default 0; robust 1)
+//     --similarity-distances 0|1  blend F-hat with the correlation distance of R-hat
+//                           before MDS (default 0; robust 1)
 //                           (--method is applied first, so these override it in any order)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //

@@ -62,6 +62,7 @@ struct MethodOverrides {
   std::optional<std::string> tdoa;
   std::optional<float> similarity_rate;
   std::optional<std::uint8_t> stress_iterations;
+  std::optional<int> similarity_distances;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--method", method,
@@ -77,6 +78,10 @@ struct MethodOverrides {
                    "stress-majorization steps after each classical MDS map, overriding the "
                    "method's (robust 10, paper 0)")
         ->check(CLI::Range(0, 255));
+    cmd.add_option("--similarity-distances", similarity_distances,
+                   "1: blend F-hat with the signals' correlation distance sqrt(1 - R-hat) before "
+                   "MDS, weighted by how well they agree (robust 1, paper 0)")
+        ->check(CLI::IsMember({0, 1}));
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
     cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
@@ -95,6 +100,7 @@ struct MethodOverrides {
     if (tdoa) c.tdoa = *tdoa == "paper" ? dsp::TdoaRule::paper_argmax : dsp::TdoaRule::confident;
     if (similarity_rate) c.similarity_rate = *similarity_rate;
     if (stress_iterations) c.stress_iterations = *stress_iterations;
+    if (similarity_distances) c.similarity_distances = *similarity_distances == 1;
   }
 };
 
@@ -171,6 +177,7 @@ struct RunResult {
   std::uint64_t excluded = 0;  // sensors left out of the final map
   std::uint64_t noisy = 0;     // of those, the ones far noisier than the others
   std::optional<std::pair<std::uint64_t, std::uint64_t>> confident;  // (ambiguous, completed)
+  std::optional<std::pair<float, float>> blend;  // last (agreement r, similarity weight w)
 };
 
 /// A file as a firmware::TextOutput, for --dump: the same SchemaText the target images write.
@@ -263,6 +270,9 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
   result.counters = est.get().counters();
   if (const dsp::ConfidentDistance* c = est.get().confident(); c != nullptr) {
     result.confident = std::pair{c->ambiguous_count(), c->completed_count()};
+  }
+  if (const dsp::SimilarityDistance* b = est.get().similarity_distance(); b != nullptr) {
+    result.blend = std::pair{b->agreement(), b->weight()};
   }
   result.source = source.stats();
   return result;
@@ -472,7 +482,12 @@ void print_counters(const RunResult& r) {
                 static_cast<unsigned long long>(r.confident->first),
                 static_cast<unsigned long long>(r.confident->second));
   }
-  std::printf("), MDS updates %llu, source: missing %llu, gaps %llu, malformed %llu\n",
+  std::printf(")");
+  if (r.blend) {
+    std::printf(", similarity distances r %.2f weight %.2f", static_cast<double>(r.blend->first),
+                static_cast<double>(r.blend->second));
+  }
+  std::printf(", MDS updates %llu, source: missing %llu, gaps %llu, malformed %llu\n",
               static_cast<unsigned long long>(r.counters.mds_updates),
               static_cast<unsigned long long>(r.source.samples_missing),
               static_cast<unsigned long long>(r.source.gaps),

@@ -293,8 +293,11 @@ void read_method(TableReader method, MethodParameters& m) {
       "tdoa", {{"paper", TdoaVariant::paper}, {"confident", TdoaVariant::confident}}, m.tdoa);
   m.stress_iterations = static_cast<int>(
       method.integer("stress_iterations", 0, 255, m.stress_iterations));
+  m.similarity_distances = static_cast<int>(
+      method.integer("similarity_distances", 0, 1, m.similarity_distances));
   method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
-                           "variant", "similarity_rate", "tdoa", "stress_iterations"}));
+                           "variant", "similarity_rate", "tdoa", "stress_iterations",
+                           "similarity_distances"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

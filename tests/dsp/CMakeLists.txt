@@ -9,6 +9,8 @@ bodyschema_test(power_iteration_mds_test SOURCES power_iteration_mds_test.cpp
   LABELS "property;dsp" LIBS bodyschema::dsp Eigen3::Eigen)
 bodyschema_test(stress_refinement_test SOURCES stress_refinement_test.cpp
   LABELS "property;dsp" LIBS bodyschema::dsp Eigen3::Eigen)
+bodyschema_test(similarity_distance_test SOURCES similarity_distance_test.cpp LABELS "unit;dsp"
+  LIBS bodyschema::dsp)
 bodyschema_test(noise_monitor_test SOURCES noise_monitor_test.cpp LABELS "unit;dsp"
   LIBS bodyschema::dsp)
 bodyschema_test(clustering_test SOURCES clustering_test.cpp LABELS "unit;dsp" LIBS bodyschema::dsp)

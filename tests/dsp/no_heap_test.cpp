@@ -100,6 +100,7 @@ EstimatorConfig robust(EstimatorConfig c) {
   c.tdoa = TdoaRule::confident;
   c.stress_iterations = kStressSteps;
   c.exclude_noisy = true;
+  c.similarity_distances = true;
   c.null_shift = 10;  // the null pairs are evaluated within the test's short stream
   return c;
 }

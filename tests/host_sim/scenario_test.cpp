@@ -206,6 +206,11 @@ TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
   EXPECT_EQ(estimator_config(stress.method, 12).stress_iterations, 3);
   EXPECT_EQ(estimator_config(tdoa.method, 12).stress_iterations, dsp::kStressSteps);
   EXPECT_EQ(estimator_config(paper.method, 12).stress_iterations, 0);
+  EXPECT_TRUE(estimator_config(tdoa.method, 12).similarity_distances);
+  EXPECT_FALSE(estimator_config(paper.method, 12).similarity_distances);
+  const Scenario blend_off = parse_scenario(
+      replaced(read_text("ia_rotate"), "[method]", "[method]\nsimilarity_distances = 0"), "s.toml");
+  EXPECT_FALSE(estimator_config(blend_off.method, 12).similarity_distances);
 }
 
 TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
@@ -231,6 +236,9 @@ TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {
   const ScenarioError stress =
       error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nstress_iterations = 300"));
   EXPECT_EQ(stress.key(), "method.stress_iterations");
+  const ScenarioError blend =
+      error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nsimilarity_distances = 2"));
+  EXPECT_EQ(blend.key(), "method.similarity_distances");
 }
 
 TEST(MalformedScenario, MissingKeyIsNamed) {

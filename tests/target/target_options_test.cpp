@@ -91,6 +91,15 @@ TEST(TargetOptions, StressAndNoiseOptionsOverrideTheMethod) {
   EXPECT_FALSE(parse("image.elf --stress-iterations x").ok);
 }
 
+TEST(TargetOptions, SimilarityDistancesFollowTheMethodAndOverrideIt) {
+  EXPECT_FALSE(parse("image.elf").options.config.similarity_distances);
+  EXPECT_TRUE(parse("image.elf --method robust").options.config.similarity_distances);
+  EXPECT_TRUE(parse("image.elf --similarity-distances 1").options.config.similarity_distances);
+  EXPECT_FALSE(parse("image.elf --similarity-distances 0 --method robust").options.config.similarity_distances);
+  EXPECT_FALSE(parse("image.elf --similarity-distances 2").ok);
+  EXPECT_FALSE(parse("image.elf --similarity-distances yes").ok);
+}
+
 TEST(TargetOptions, EveryOption) {
   const Parsed p = parse(
       "image.elf bench --stream /data/ia.csv --dump /tmp/out.txt --steps 3000 --publish-every 0 "

@@ -15,6 +15,8 @@
 //                                                refined by stress majorization
 //                    (config.exclude_noisy)      NoiseMonitor: far noisier sensors
 //                                                left out of the map
+//                    (config.similarity_distances) SimilarityDistance: F-hat blended
+//                                                with the signals' correlation distance
 //
 // Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
@@ -50,6 +52,7 @@
 #include "dsp/noise_monitor.hpp"
 #include "dsp/null_similarity.hpp"
 #include "dsp/power_iteration_mds.hpp"
+#include "dsp/similarity_distance.hpp"
 #include "dsp/smoothed_correlation.hpp"
 #include "dsp/status.hpp"
 #include "dsp/stress_refinement.hpp"
@@ -99,7 +102,10 @@ class BodySchemaEstimator {
                 : 0) +
            (c.exclude_noisy ? arena_bytes<std::byte>(sizeof(NoiseMonitor)) +
                                   NoiseMonitor::required_bytes(c.sensor_count)
-                            : 0);
+                            : 0) +
+           (c.similarity_distances ? arena_bytes<std::byte>(sizeof(SimilarityDistance)) +
+                                         SimilarityDistance::required_bytes(c.sensor_count)
+                                   : 0);
   }
   [[nodiscard]] static constexpr bool uses_null(const EstimatorConfig& c) {
     return c.similarity == Similarity::smoothed_curve && c.auto_epsilon;
@@ -116,7 +122,7 @@ class BodySchemaEstimator {
   /// Brings every pair's sums to the current instant (tests; normally lazy).
   void sync_all() { covariance_.sync_all(); }
 
-  /// Runs MDS on the current F-hat (not path-completed) until it converges (tools;
+  /// Runs MDS on the current F-hat (not path-completed nor blended) until it converges (tools;
   /// bounded by max_iterations), then config().stress_iterations steps of stress
   /// majorization from it when that is not 0. It replaces the round's MDS work in
   /// progress (B, the pending eigenvectors and refinement steps, and so that round's
@@ -171,6 +177,9 @@ class BodySchemaEstimator {
   [[nodiscard]] const SmoothedCorrelation* smoothed() const { return smoothed_; }
   /// The confidence-weighted distances: nullptr unless config().tdoa is confident.
   [[nodiscard]] const ConfidentDistance* confident() const { return confident_; }
+  /// The blend of F-hat with the correlation distance (its last agreement and weight):
+  /// nullptr unless config().similarity_distances.
+  [[nodiscard]] const SimilarityDistance* similarity_distance() const { return blend_; }
   /// The null pairs behind the threshold: nullptr unless uses_null(config()).
   [[nodiscard]] const NullSimilarity* null_similarity() const { return null_; }
   /// The clustering threshold: NullSimilarity's once it is ready (auto_epsilon),
@@ -199,12 +208,13 @@ class BodySchemaEstimator {
   PowerIterationMds mds_;
   Clustering clustering_;
   // In the arena, and only when the configuration uses them: the microcontroller image
-  // with the paper's method pays five pointers.
+  // with the paper's method pays six pointers.
   SmoothedCorrelation* smoothed_ = nullptr;
   NullSimilarity* null_ = nullptr;
   ConfidentDistance* confident_ = nullptr;
   StressRefinement* stress_ = nullptr;
   NoiseMonitor* noise_ = nullptr;
+  SimilarityDistance* blend_ = nullptr;
   std::span<float> r_scratch_{};
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;

@@ -50,6 +50,10 @@ struct EstimatorConfig {
   /// Leave far noisier sensors out of the map (NoiseMonitor; beyond the paper). The
   /// robust method sets it; the paper's leaves out only flat sensors.
   bool exclude_noisy = false;
+  /// Blend F-hat with the correlation distance of the similarity before MDS
+  /// (SimilarityDistance; beyond the paper), weighted by how well the two agree. The
+  /// robust method sets it.
+  bool similarity_distances = false;
   float learning_rate = 0.001f;       ///< lambda (eqs. 7 and 9)
   float initial_distance = 0.0f;      ///< F-hat(0), in lag samples
   float initial_similarity = 0.0f;    ///< R-hat(0)
@@ -95,12 +99,13 @@ enum class Method : std::uint8_t {
 inline constexpr std::uint8_t kStressSteps = 10;
 
 /// Sets the fields a Method decides (similarity, tdoa, stress_iterations,
-/// exclude_noisy) and leaves the rest.
+/// exclude_noisy, similarity_distances) and leaves the rest.
 constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.similarity = m == Method::paper ? Similarity::paper_mean : Similarity::smoothed_curve;
   c.tdoa = m == Method::paper ? TdoaRule::paper_argmax : TdoaRule::confident;
   c.stress_iterations = m == Method::paper ? std::uint8_t{0} : kStressSteps;
   c.exclude_noisy = m != Method::paper;
+  c.similarity_distances = m != Method::paper;
 }
 
 /// Checks a configuration without touching memory. init() calls it first; it is

@@ -55,6 +55,10 @@ struct MethodParameters {
   /// [method] stress_iterations: stress-majorization steps after each classical map;
   /// -1: the variant's own (robust dsp::kStressSteps, paper 0).
   int stress_iterations = -1;
+  /// [method] similarity_distances: 1 blends F-hat with the correlation distance of the
+  /// similarity before MDS (dsp/similarity_distance.hpp), 0 not; -1: the variant's own
+  /// (robust 1, paper 0).
+  int similarity_distances = -1;
 };
 
 struct LightParameters {
