@@ -82,6 +82,27 @@ TEST(PaperScenarios, IaObstacleAvoidanceThreeSeedsWithinPointFifteenBy8000Steps)
   EXPECT_LE(sum / 3.0, 0.15);
 }
 
+// Fast start (beyond the paper): F-hat blended with the correlation distance of the
+// similarity (SimilarityDistance) maps I-a (c) better at 2,000 steps than F-hat alone,
+// on the same streams (seeds 1-3: 0.086 against 0.101; 10 seeds 0.104 against 0.136).
+TEST(PaperScenarios, IaFastStartSimilarityDistancesBeatFhatAloneAt2000Steps) {
+  double blended = 0.0;
+  double alone = 0.0;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    host_sim::Scenario s = host_sim::load_scenario("ia_avoid");
+    s.steps = 2000;
+    const double b = procrustes_at(run(s, seed), 2000);
+    s.method.similarity_distances = 0;
+    const double a = procrustes_at(run(s, seed), 2000);
+    std::printf("ia_avoid seed %llu, 2000 steps: procrustes blended %.4f, F-hat alone %.4f\n",
+                static_cast<unsigned long long>(seed), b, a);
+    blended += b / 3.0;
+    alone += a / 3.0;
+  }
+  EXPECT_LT(blended, alone - 0.005);
+  EXPECT_LE(blended, 0.11);
+}
+
 // Beyond the paper: I-a (c) with sensor 3 dead, 7 stuck, 10 very noisy and 5 % of all
 // samples lost (host_sim/scenarios/ia_faults.toml). The dead and stuck sensors (flat)
 // and the noisy one (NoiseMonitor) are left out of the map, and the map of the others
@@ -193,7 +214,7 @@ TEST(PaperScenarios, PartialDataLongBodyPaperSaturatesRobustCompletes) {
     robust += r / 3.0;
   }
   EXPECT_GT(paper, 0.5);
-  EXPECT_LE(robust, 0.35);  // it gives 0.273 (seeds 1-3); the paper 0.709
+  EXPECT_LE(robust, 0.35);  // it gives 0.262 (seeds 1-3); the paper 0.709
 }
 
 TEST(PaperScenarios, IbQuadrupedHeadIn3dWithinPointTwentyFiveBy10000Steps) {
