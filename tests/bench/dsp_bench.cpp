@@ -158,10 +158,37 @@ void BM_StressRefine(benchmark::State& state) {
   state.SetLabel("n=" + std::to_string(n) + " dims=3 steps=" + std::to_string(bodyschema::dsp::kStressSteps));
 }
 
+// The robust method's blend of F-hat with the correlation distance before each MDS
+// update (SimilarityDistance::blend; once per K samples).
+void BM_SimilarityBlend(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  const std::size_t bytes = bodyschema::dsp::SimilarityDistance::required_bytes(n);
+  std::vector<std::byte> mem(bytes + 64);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(bodyschema::dsp::kArenaAlignment, bytes, p, space);
+  bodyschema::dsp::Arena arena({static_cast<std::byte*>(p), space});
+  bodyschema::dsp::SimilarityDistance blend;
+  blend.init(n, arena);
+  std::vector<float> d(n * n), sim(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const float gap = static_cast<float>(i > j ? i - j : j - i);
+      d[i * n + j] = gap + 0.01f * static_cast<float>((i * j) % 7);
+      sim[i * n + j] = 1.0f - gap * gap / static_cast<float>(n * n) - 0.001f * static_cast<float>((i + j) % 5);
+    }
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(blend.blend(d, sim, ~std::uint64_t{0}).data());
+  }
+  state.SetLabel("n=" + std::to_string(n) + " weight=" + std::to_string(blend.weight()));
+}
+
 BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchEveryTen)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MdsUpdate)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StressRefine)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SimilarityBlend)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 
 // Console output plus a closing table: per-sample time of both ways and their ratio.
 // With repetitions only the medians count (the mean, stddev and cv rows are skipped).
