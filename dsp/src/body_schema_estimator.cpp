@@ -49,7 +49,7 @@ std::uint16_t plan_round(const EstimatorConfig& c) {
     previous_j = begin < end ? j : previous_j;
   }
   load[k - 1] += 18 * n * n;  // double centring
-  if (c.similarity_distances) load[k - 1] += 60 * pairs;  // SimilarityDistance::blend
+  if (c.similarity_distances) load[k - 1] += 100 * pairs;  // SimilarityDistance::blend (measured ~96)
   std::size_t vector_cost[kMaxDims] = {};
   for (std::size_t v = 0; v < dims; ++v) {
     vector_cost[v] = std::size_t{c.mds_iterations} * n * (11 * n + 22 * v) + 200;

@@ -27,25 +27,40 @@ std::span<const float> SimilarityDistance::blend(std::span<const float> distance
   agreement_ = 0.0f;
   weight_ = 0.0f;
   if (n == 0 || distances.size() < n * n || similarities.size() < n * n) return distances;
+  // A pair takes part when both sensors are in the map and it has a distance (F-hat > 0:
+  // a pair without evidence is 0, and path completion gives it one later).
   const auto in_map = [included](std::size_t k) { return ((included >> k) & 1U) != 0U; };
+  const auto counted = [&](std::size_t i, std::size_t j) {
+    return in_map(i) && in_map(j) && distances[i * n + j] > 0.0f;
+  };
   float* const out = blended_.data();
-  // Pass 1: g of each pair in the map, kept in the upper triangle of the output, and
-  // the means of f and g.
+  // Pass 1: g of each counted pair, kept in the upper triangle of the output; the means
+  // and ranges of f and g.
   std::size_t pairs = 0;
   float sum_f = 0.0f;
   float sum_g = 0.0f;
+  float min_f = 0.0f;
+  float max_f = 0.0f;
+  float min_g = 0.0f;
+  float max_g = 0.0f;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!in_map(i)) continue;
     for (std::size_t j = i + 1; j < n; ++j) {
-      if (!in_map(j)) continue;
+      if (!counted(i, j)) continue;
+      const float f = distances[i * n + j];
       const float g = correlation_distance(similarities[i * n + j]);
       out[i * n + j] = g;
-      sum_f += distances[i * n + j];
+      min_f = pairs == 0 || f < min_f ? f : min_f;
+      max_f = pairs == 0 || f > max_f ? f : max_f;
+      min_g = pairs == 0 || g < min_g ? g : min_g;
+      max_g = pairs == 0 || g > max_g ? g : max_g;
+      sum_f += f;
       sum_g += g;
       ++pairs;
     }
   }
-  if (pairs < 3) return distances;
+  // No variation in either cue (a constant g: pure time shifts), too few pairs, or a
+  // NaN (every comparison with it is false): nothing to fit.
+  if (pairs < 3 || !(max_f > min_f) || !(max_g > min_g)) return distances;
   const float count = static_cast<float>(pairs);
   const float mean_f = sum_f / count;
   const float mean_g = sum_g / count;
@@ -56,9 +71,8 @@ std::span<const float> SimilarityDistance::blend(std::span<const float> distance
   float g2 = 0.0f;
   float fg0 = 0.0f;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!in_map(i)) continue;
     for (std::size_t j = i + 1; j < n; ++j) {
-      if (!in_map(j)) continue;
+      if (!counted(i, j)) continue;
       const float f = distances[i * n + j];
       const float g = out[i * n + j];
       const float df = f - mean_f;
@@ -70,21 +84,22 @@ std::span<const float> SimilarityDistance::blend(std::span<const float> distance
       fg0 += f * g;
     }
   }
-  if (!(ff > 0.0f && gg > 0.0f && g2 > 0.0f && fg > 0.0f)) return distances;  // also NaN
-  const float r = fg / std::sqrt(ff * gg);
-  if (!(r > 0.0f && r <= 1.0f + 1e-5f)) return distances;
+  if (!(ff > 0.0f && gg > 0.0f && g2 > 0.0f)) return distances;  // also NaN, Inf
+  float r = fg / (std::sqrt(ff) * std::sqrt(gg));
+  r = r > 1.0f ? 1.0f : (r < -1.0f ? -1.0f : r);
   agreement_ = r;
+  if (!(r > kMinAgreement)) return distances;
   const float w = 0.5f * r * r;
   weight_ = w;
   const float beta = fg0 / g2;
   const float keep = 1.0f - w;
   const float scale = w * beta;
-  // Pass 3: the blend of the pairs in the map, both triangles; the rest keep F-hat.
+  // Pass 3: the blend of the counted pairs, both triangles; the rest keep F-hat.
   for (std::size_t i = 0; i < n; ++i) {
     out[i * n + i] = distances[i * n + i];
     for (std::size_t j = i + 1; j < n; ++j) {
-      const float v = in_map(i) && in_map(j) ? keep * distances[i * n + j] + scale * out[i * n + j]
-                                             : distances[i * n + j];
+      const float v = counted(i, j) ? keep * distances[i * n + j] + scale * out[i * n + j]
+                                    : distances[i * n + j];
       out[i * n + j] = v;
       out[j * n + i] = v;
     }

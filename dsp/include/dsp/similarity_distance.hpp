@@ -20,13 +20,16 @@
 //   D_ij = (1 - w) f_ij + w beta g_ij
 //
 // r^2 is the share of F-hat's variation across pairs that g explains; at full
-// agreement the two cues count equally; where g says nothing about F-hat (a body turning
-// in place sees pure time shifts, S near 1 for every pair; the paper's eq. 8 similarity
-// is near 0 for every pair) w is near 0 and F-hat passes through unchanged. The rule has
-// no constant tuned to a scene. Measured (docs/REPRODUCTION.md, 10 seeds): I-a (c)
-// Procrustes 0.136 -> 0.10 at 2,000 steps and 0.097 -> 0.06 at 10,000.
+// agreement the two cues count equally; where g says little about F-hat, w is small
+// (a body turning in place sees pure time shifts, S near 1 for every pair: r 0.47,
+// w 0.11 in I-a (a)), and where g does not grow with F-hat (r <= 0, or g constant) F-hat
+// passes through unchanged. The rule has no constant tuned to a scene. Only pairs with
+// both sensors in the map and a distance (F-hat > 0; a pair without evidence is 0 until
+// path completion gives it one) take part in the fit and the blend. Measured
+// (docs/REPRODUCTION.md, 10 seeds): I-a (c) Procrustes 0.136 -> 0.10 at 2,000 steps and
+// 0.097 -> 0.06 at 10,000.
 //
-// Memory: n^2 floats (the blended matrix). Cost per MDS round: two passes over the
+// Memory: n^2 floats (the blended matrix). Cost per MDS round: three passes over the
 // pairs, one square root per pair. Not for an interrupt.
 #pragma once
 
@@ -41,6 +44,10 @@ namespace bodyschema::dsp {
 
 class SimilarityDistance {
  public:
+  /// r at or below this is no agreement (w = 0): rounding noise of an uncorrelated cue
+  /// is not a share of it.
+  static constexpr float kMinAgreement = 1e-3f;
+
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
     return arena_bytes<float>(sensors * sensors);
   }
@@ -48,15 +55,17 @@ class SimilarityDistance {
   bool init(std::size_t sensors, Arena& arena);
 
   /// The matrix MDS should read: `distances` blended with the correlation distance of
-  /// `similarities` (both n x n, symmetric; similarities in [-1, 1], larger = more alike)
-  /// over the sensors in `included` (bit k: sensor k), as above. Pairs outside the map
-  /// keep their distance. Returns `distances` itself when the weight is 0 (fewer than 3
-  /// sensors, no variation, r <= 0, or spans too short); otherwise the blended copy.
-  /// Neither input is written.
+  /// `similarities` (both n x n and symmetric: the upper triangle is read; similarities
+  /// in [-1, 1], larger = more alike) over the sensors in `included` (bit k: sensor k),
+  /// as above. Pairs not counted keep their distance. Returns `distances` itself (its
+  /// own size) when the weight is 0 (fewer than 3 counted pairs, a cue without
+  /// variation, r <= kMinAgreement, a NaN, or spans shorter than n x n); otherwise the
+  /// blended copy (n x n). Neither input is written.
   std::span<const float> blend(std::span<const float> distances,
                                std::span<const float> similarities, std::uint64_t included);
 
-  /// The last blend's agreement r (0 when undefined) and similarity share w.
+  /// The last blend's agreement r (0 when undefined: no variation, too few pairs) and
+  /// similarity share w (0 unless r > kMinAgreement).
   [[nodiscard]] float agreement() const { return agreement_; }
   [[nodiscard]] float weight() const { return weight_; }
 
