@@ -105,7 +105,7 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
                   map_.init(n, config.learning_rate, config.initial_distance,
                             config.initial_similarity, carver) &&
                   mds_.init(n, config.dims, carver) &&
-                  clustering_.init(n, carver, config.event_capacity) &&
+                  clustering_.init(n, carver, config.event_capacity, config.two_link_merges) &&
                   init_extensions(config, carver);
   r_scratch_ = carver.take<float>(lag_stride(config.max_lag));
   if (!ok || carver.failed()) {

@@ -6,7 +6,8 @@ namespace {
 constexpr std::uint8_t kNone = 0xFF;
 }
 
-bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capacity) {
+bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capacity,
+                      bool two_link_merges) {
   parent_ = arena.take<std::uint8_t>(sensors);
   labels_ = arena.take<std::uint8_t>(sensors);
   root_label_ = arena.take<std::uint8_t>(sensors);
@@ -15,6 +16,12 @@ bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capac
   majority_ = arena.take<std::uint8_t>(sensors);
   majority_votes_ = arena.take<std::uint16_t>(sensors);
   events_ = event_capacity != 0 ? arena.take<MorphologyEvent>(event_capacity) : std::span<MorphologyEvent>{};
+  link_words_ = {};
+  link_bytes_ = {};
+  if (two_link_merges) {
+    link_words_ = arena.take<std::uint64_t>(2 * sensors);
+    link_bytes_ = arena.take<std::uint8_t>(7 * sensors);
+  }
   events_total_ = 0;
   updated_ = false;
   if (arena.failed()) {
@@ -57,6 +64,84 @@ std::uint8_t Clustering::find(std::uint8_t x) {
   return x;
 }
 
+void Clustering::build_links(std::span<const float> similarity, float epsilon) {
+  const std::size_t n = n_;
+  std::uint64_t* const adjacency = link_words_.data();
+  std::uint64_t* const unvisited = adjacency + n;    // DFS: neighbours not yet looked at
+  std::uint8_t* const discovered = link_bytes_.data();  // DFS discovery time, 0 = not yet
+  std::uint8_t* const low = discovered + n;          // lowest discovery time reachable
+  std::uint8_t* const tree_parent = low + n;         // DFS tree parent (kNone at a root)
+  std::uint8_t* const dfs_stack = tree_parent + n;
+  std::uint8_t* const subtree = dfs_stack + n;       // sensors in the DFS subtree
+  std::uint8_t* const order = subtree + n;           // sensors in discovery order
+  std::uint8_t* const cut = order + n;               // 1: the link to tree_parent is dropped
+  for (std::size_t i = 0; i < n; ++i) {
+    adjacency[i] = 0;
+    discovered[i] = 0;
+    cut[i] = 0;
+  }
+  for (std::size_t j = 1; j < n; ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      if (similarity[i * n + j] > epsilon) {
+        adjacency[i] |= std::uint64_t{1} << j;
+        adjacency[j] |= std::uint64_t{1} << i;
+      }
+    }
+  }
+  // Bridges (Tarjan): tree edge parent-v is one iff no back edge from v's subtree
+  // reaches above v (low(v) > disc(parent)). Discovery times fit a byte: n <= 64.
+  std::uint8_t time = 1;
+  for (std::size_t root = 0; root < n; ++root) {
+    if (discovered[root] != 0) continue;
+    std::size_t top = 0;
+    std::size_t members = 0;
+    const auto visit = [&](std::size_t v, std::uint8_t parent) {
+      discovered[v] = low[v] = time++;
+      unvisited[v] = adjacency[v];
+      tree_parent[v] = parent;
+      subtree[v] = 1;
+      dfs_stack[top++] = static_cast<std::uint8_t>(v);
+      order[members++] = static_cast<std::uint8_t>(v);
+    };
+    visit(root, kNone);
+    while (top > 0) {
+      const std::uint8_t v = dfs_stack[top - 1];
+      if (unvisited[v] != 0) {
+        const auto u = static_cast<std::uint8_t>(__builtin_ctzll(unvisited[v]));
+        unvisited[v] &= unvisited[v] - 1U;
+        if (u == tree_parent[v]) continue;  // the tree edge itself (no parallel edges)
+        if (discovered[u] == 0) {
+          visit(u, v);
+        } else if (discovered[u] < low[v]) {
+          low[v] = discovered[u];
+        }
+      } else {
+        --top;
+        const std::uint8_t p = tree_parent[v];
+        if (p != kNone) {
+          if (low[v] < low[p]) low[p] = low[v];
+          subtree[p] = static_cast<std::uint8_t>(subtree[p] + subtree[v]);
+        }
+      }
+    }
+    // A bridge counts only if it joins sensors of one old cluster, or if one side has
+    // fewer than kMinBridgeSide sensors.
+    for (std::size_t k = 0; k < members; ++k) {
+      const std::uint8_t v = order[k];
+      const std::uint8_t p = tree_parent[v];
+      if (p == kNone || low[v] <= discovered[p] || labels_[v] == labels_[p]) continue;
+      const std::size_t below = subtree[v];
+      if (below >= kMinBridgeSide && members - below >= kMinBridgeSide) cut[v] = 1;
+    }
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    if (cut[v] != 0) {
+      adjacency[v] &= ~(std::uint64_t{1} << tree_parent[v]);
+      adjacency[tree_parent[v]] &= ~(std::uint64_t{1} << v);
+    }
+  }
+}
+
 std::size_t Clustering::update(std::span<const float> similarity, float epsilon,
                                std::uint64_t sample) {
   for (std::size_t i = 0; i < n_; ++i) {
@@ -64,19 +149,29 @@ std::size_t Clustering::update(std::span<const float> similarity, float epsilon,
     root_label_[i] = kNone;
     label_taken_[i] = 0;
   }
-  for (std::size_t j = 1; j < n_; ++j) {
-    for (std::size_t i = 0; i < j; ++i) {
-      if (similarity[i * n_ + j] > epsilon) {
-        const std::uint8_t a = find(static_cast<std::uint8_t>(i));
-        const std::uint8_t b = find(static_cast<std::uint8_t>(j));
-        if (a != b) {
-          // The smaller index becomes the root, so roots are each component's first member.
-          if (a < b) {
-            parent_[b] = a;
-          } else {
-            parent_[a] = b;
-          }
-        }
+  const auto join = [this](std::size_t i, std::size_t j) {
+    const std::uint8_t a = find(static_cast<std::uint8_t>(i));
+    const std::uint8_t b = find(static_cast<std::uint8_t>(j));
+    if (a != b) {
+      // The smaller index becomes the root, so roots are each component's first member.
+      if (a < b) {
+        parent_[b] = a;
+      } else {
+        parent_[a] = b;
+      }
+    }
+  };
+  if (link_words_.empty()) {
+    for (std::size_t j = 1; j < n_; ++j) {
+      for (std::size_t i = 0; i < j; ++i) {
+        if (similarity[i * n_ + j] > epsilon) join(i, j);
+      }
+    }
+  } else {
+    build_links(similarity, epsilon);
+    for (std::size_t j = 1; j < n_; ++j) {
+      for (std::size_t i = 0; i < j; ++i) {
+        if (((link_words_[i] >> j) & 1U) != 0U) join(i, j);
       }
     }
   }

@@ -21,6 +21,8 @@
 //     --exclude-noisy 0|1   leave far noisier sensors out of the map (default 0; robust 1)
 //     --similarity-distances 0|1  blend F-hat with the correlation distance of R-hat
 //                           before MDS (default 0; robust 1)
+//     --two-link-merges 0|1 two clusters merge only when two links join them (default 0;
+//                           robust 1)
 //                           (--method is applied first, so these override it in any order)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //

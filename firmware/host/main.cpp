@@ -63,6 +63,7 @@ struct MethodOverrides {
   std::optional<float> similarity_rate;
   std::optional<std::uint8_t> stress_iterations;
   std::optional<int> similarity_distances;
+  std::optional<int> two_link_merges;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--method", method,
@@ -81,6 +82,10 @@ struct MethodOverrides {
     cmd.add_option("--similarity-distances", similarity_distances,
                    "1: blend F-hat with the signals' correlation distance sqrt(1 - R-hat) before "
                    "MDS, weighted by how well they agree (robust 1, paper 0)")
+        ->check(CLI::IsMember({0, 1}));
+    cmd.add_option("--two-link-merges", two_link_merges,
+                   "1: two clusters merge only when two links join them, not one (a bridge of "
+                   "the similarity graph); robust 1, paper 0")
         ->check(CLI::IsMember({0, 1}));
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
@@ -101,6 +106,7 @@ struct MethodOverrides {
     if (similarity_rate) c.similarity_rate = *similarity_rate;
     if (stress_iterations) c.stress_iterations = *stress_iterations;
     if (similarity_distances) c.similarity_distances = *similarity_distances == 1;
+    if (two_link_merges) c.two_link_merges = *two_link_merges == 1;
   }
 };
 

@@ -295,9 +295,10 @@ void read_method(TableReader method, MethodParameters& m) {
       method.integer("stress_iterations", 0, 255, m.stress_iterations));
   m.similarity_distances = static_cast<int>(
       method.integer("similarity_distances", 0, 1, m.similarity_distances));
+  m.two_link_merges = static_cast<int>(method.integer("two_link_merges", 0, 1, m.two_link_merges));
   method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
                            "variant", "similarity_rate", "tdoa", "stress_iterations",
-                           "similarity_distances"}));
+                           "similarity_distances", "two_link_merges"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

@@ -41,6 +41,7 @@ TEST(BodySchemaEstimator, RequiredBytesIsExactlyWhatInitTakes) {
           c.window_cache = true;
           c.exclude_noisy = variant % 2 == 0;
           c.similarity_distances = variant % 2 == 0;
+          c.two_link_merges = variant % 2 == 0;
           c.tdoa = TdoaRule::confident;
         }
         const std::size_t bytes = BodySchemaEstimator::required_bytes(c);

@@ -9,13 +9,14 @@ namespace bodyschema::dsp {
 namespace {
 
 struct OwnedClustering {
-  explicit OwnedClustering(std::size_t n, std::size_t events = 0)
-      : storage(Clustering::required_bytes(n, events) + 64) {
+  explicit OwnedClustering(std::size_t n, std::size_t events = 0, bool two_link = false)
+      : storage(Clustering::required_bytes(n, events, two_link) + 64) {
     auto* p = storage.data();
     const auto offset =
         (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
-    Arena arena({p + offset, Clustering::required_bytes(n, events)});
-    ok = c.init(n, arena, events);
+    Arena arena({p + offset, Clustering::required_bytes(n, events, two_link)});
+    ok = c.init(n, arena, events, two_link) && !arena.failed() &&
+         arena.used() == Clustering::required_bytes(n, events, two_link);
   }
   std::vector<std::byte> storage;
   Clustering c;
@@ -38,6 +39,85 @@ TEST(Clustering, ThresholdAndConnectedComponents) {
   EXPECT_EQ(o.c.update(blocks(6, {0, 0, 0, 0, 0, 0}, 0.5f, 0.05f), 0.1f), 1U);
   // Strictly greater than epsilon (eq. 10).
   EXPECT_EQ(o.c.update(blocks(6, {0, 0, 0, 0, 0, 0}, 0.1f, 0.1f), 0.1f), 6U);
+}
+
+// Two-link merges: two groups of `n / 2`, linked inside, and the given extra links.
+std::vector<float> two_groups(std::size_t n, std::initializer_list<std::pair<std::size_t, std::size_t>> links) {
+  std::vector<int> group(n);
+  for (std::size_t k = 0; k < n; ++k) group[k] = k < n / 2 ? 0 : 1;
+  std::vector<float> s = blocks(n, group, 0.5f, 0.0f);
+  for (const auto& [i, j] : links) s[i * n + j] = s[j * n + i] = 0.5f;
+  return s;
+}
+
+TEST(Clustering, TwoLinkMergesIgnoreOneLinkBetweenClustersAndTakeTwo) {
+  for (const std::size_t n : {8, 12, 24, 64}) {
+    OwnedClustering two(n, 4, true);
+    OwnedClustering single(n, 4, false);
+    ASSERT_TRUE(two.ok && single.ok);
+    EXPECT_EQ(two.c.update(two_groups(n, {}), 0.1f), 2U);
+    EXPECT_EQ(single.c.update(two_groups(n, {}), 0.1f), 2U);
+    // One pair of the two flickers over epsilon: single linkage merges, two-link does not.
+    EXPECT_EQ(single.c.update(two_groups(n, {{1, n - 1}}), 0.1f), 1U) << n;
+    EXPECT_EQ(two.c.update(two_groups(n, {{1, n - 1}}), 0.1f), 2U) << n;
+    EXPECT_EQ(two.c.event_count(), 0U);
+    // Two links, 1-(n-1) and 1-(n-2), close a cycle with the second group's own links:
+    // neither is a bridge (no single link's loss would part the two): merge.
+    EXPECT_EQ(two.c.update(two_groups(n, {{1, n - 1}, {1, n - 2}}), 0.1f), 1U) << n;
+    EXPECT_EQ(two.c.event_count(), 1U);
+    // Merged, the one link is inside a cluster now and holds it together.
+    EXPECT_EQ(two.c.update(two_groups(n, {{0, n / 2}}), 0.1f), 1U) << n;
+    // Gone: a split, at once.
+    EXPECT_EQ(two.c.update(two_groups(n, {}), 0.1f), 2U) << n;
+  }
+}
+
+TEST(Clustering, TwoLinkMergesKeepChainsAndLoneSensors) {
+  // A chain 0-1-2-3-4-5 found link by link from nothing: each link is a bridge, but the
+  // first update joins sensors that were alone (sides of 1) or links a lone sensor,
+  // which always count; and once one cluster, a chain stays one.
+  const std::size_t n = 6;
+  std::vector<float> chain(n * n, 0.0f);
+  for (std::size_t i = 0; i + 1 < n; ++i) chain[i * n + i + 1] = chain[(i + 1) * n + i] = 0.3f;
+  OwnedClustering grow(n, 0, true);
+  ASSERT_TRUE(grow.ok);
+  // 0-1 and 2-3 and 4-5 first (pairs: sides of 1), then the chain: 0-1 | 2-3 | 4-5 are
+  // joined by the bridges 1-2 and 3-4, with 2 sensors on each side: held apart.
+  std::vector<float> pairs(n * n, 0.0f);
+  for (const std::size_t i : {0U, 2U, 4U}) pairs[i * n + i + 1] = pairs[(i + 1) * n + i] = 0.3f;
+  EXPECT_EQ(grow.c.update(pairs, 0.1f), 3U);
+  EXPECT_EQ(grow.c.update(chain, 0.1f), 3U);
+  // With a cycle closing it (5-0), no link is a bridge: one cluster.
+  std::vector<float> ring = chain;
+  ring[5 * n + 0] = ring[0 * n + 5] = 0.3f;
+  EXPECT_EQ(grow.c.update(ring, 0.1f), 1U);
+  EXPECT_EQ(grow.c.update(chain, 0.1f), 1U);  // a chain inside one cluster stays one
+  // A lone sensor joining by one link (a side of 1) merges at once.
+  OwnedClustering lone(n, 0, true);
+  ASSERT_TRUE(lone.ok);
+  std::vector<float> five(n * n, 0.0f);
+  for (std::size_t i = 0; i < 5; ++i)
+    for (std::size_t j = 0; j < 5; ++j) five[i * n + j] = 0.5f;
+  EXPECT_EQ(lone.c.update(five, 0.1f), 2U);
+  five[4 * n + 5] = five[5 * n + 4] = 0.5f;
+  EXPECT_EQ(lone.c.update(five, 0.1f), 1U);
+}
+
+TEST(Clustering, TwoLinkMergesNeedTheirScratchAndNothingElseChanges) {
+  EXPECT_EQ(Clustering::required_bytes(12, 8, true) - Clustering::required_bytes(12, 8, false),
+            arena_bytes<std::uint64_t>(24) + arena_bytes<std::uint8_t>(84));
+  // Without a link between clusters, both rules give the same labels on a sequence of
+  // block partitions.
+  const std::size_t n = 10;
+  OwnedClustering two(n, 0, true);
+  OwnedClustering single(n, 0, false);
+  for (const auto& g : std::vector<std::vector<int>>{{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                                                      {0, 0, 0, 1, 1, 1, 1, 2, 2, 2},
+                                                      {0, 0, 0, 0, 0, 0, 0, 2, 2, 2},
+                                                      {3, 3, 0, 0, 0, 0, 0, 2, 2, 2}}) {
+    EXPECT_EQ(two.c.update(blocks(n, g, 0.5f, 0.0f), 0.1f), single.c.update(blocks(n, g, 0.5f, 0.0f), 0.1f));
+    for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(two.c.labels()[k], single.c.labels()[k]);
+  }
 }
 
 TEST(Clustering, IndirectLinksJoinAChain) {

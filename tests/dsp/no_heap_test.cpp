@@ -101,6 +101,7 @@ EstimatorConfig robust(EstimatorConfig c) {
   c.stress_iterations = kStressSteps;
   c.exclude_noisy = true;
   c.similarity_distances = true;
+  c.two_link_merges = true;
   c.null_shift = 10;  // the null pairs are evaluated within the test's short stream
   return c;
 }

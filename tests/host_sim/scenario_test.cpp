@@ -211,6 +211,11 @@ TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
   const Scenario blend_off = parse_scenario(
       replaced(read_text("ia_rotate"), "[method]", "[method]\nsimilarity_distances = 0"), "s.toml");
   EXPECT_FALSE(estimator_config(blend_off.method, 12).similarity_distances);
+  EXPECT_TRUE(estimator_config(tdoa.method, 12).two_link_merges);
+  EXPECT_FALSE(estimator_config(paper.method, 12).two_link_merges);
+  const Scenario single_link = parse_scenario(
+      replaced(read_text("ia_rotate"), "[method]", "[method]\ntwo_link_merges = 0"), "s.toml");
+  EXPECT_FALSE(estimator_config(single_link.method, 12).two_link_merges);
 }
 
 TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {

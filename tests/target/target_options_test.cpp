@@ -98,6 +98,11 @@ TEST(TargetOptions, SimilarityDistancesFollowTheMethodAndOverrideIt) {
   EXPECT_FALSE(parse("image.elf --similarity-distances 0 --method robust").options.config.similarity_distances);
   EXPECT_FALSE(parse("image.elf --similarity-distances 2").ok);
   EXPECT_FALSE(parse("image.elf --similarity-distances yes").ok);
+  EXPECT_FALSE(parse("image.elf").options.config.two_link_merges);
+  EXPECT_TRUE(parse("image.elf --method robust").options.config.two_link_merges);
+  EXPECT_TRUE(parse("image.elf --two-link-merges 1").options.config.two_link_merges);
+  EXPECT_FALSE(parse("image.elf --two-link-merges 0 --method robust").options.config.two_link_merges);
+  EXPECT_FALSE(parse("image.elf --two-link-merges 3").ok);
 }
 
 TEST(TargetOptions, EveryOption) {

@@ -17,6 +17,7 @@
 //                                                left out of the map
 //                    (config.similarity_distances) SimilarityDistance: F-hat blended
 //                                                with the signals' correlation distance
+//                    (config.two_link_merges)    Clustering: a merge needs two links
 //
 // Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
@@ -84,7 +85,7 @@ class BodySchemaEstimator {
            arena_bytes<float>(lag_stride(c.max_lag)) +  // R(d) scratch
            IncrementalMap::required_bytes(c.sensor_count) +
            PowerIterationMds::required_bytes(c.sensor_count) +
-           Clustering::required_bytes(c.sensor_count, c.event_capacity) +
+           Clustering::required_bytes(c.sensor_count, c.event_capacity, c.two_link_merges) +
            (c.similarity == Similarity::smoothed_curve
                 ? arena_bytes<std::byte>(sizeof(SmoothedCorrelation)) +
                       SmoothedCorrelation::required_bytes(c.sensor_count, c.max_lag)

@@ -8,7 +8,20 @@
 // old labels are all taken gets the smallest unused one. A split therefore keeps the
 // old label on the larger part, and a merge keeps the label of the majority.
 //
-// Memory: 9 n bytes, plus 32 bytes per kept morphology event. Cost: O(n^2) per update (O(n^3) worst case when labels collide).
+// Two-link merges (beyond the paper; issue 7, EstimatorConfig::two_link_merges): single
+// linkage merges two clusters on one pair crossing epsilon, and one pair of independent
+// bodies whose smoothed similarity flickers over the threshold for a few evaluations
+// joins them for that long. With two-link merges, an edge that would join two clusters
+// of the previous partition does not count while it is a bridge of the graph (its
+// removal disconnects it) with at least kMinBridgeSide sensors on each side: two
+// clusters merge once no single link's loss would part them, i.e. two links join them
+// (Tarjan's bridge test, one depth-first pass, iterative). Splits are as before, and so is every link inside a
+// cluster, so a body held together by a chain of links is not cut. Measured on
+// Experiment II (docs/REPRODUCTION.md).
+//
+// Memory: 9 n bytes, plus 32 bytes per kept morphology event; with two-link merges also
+// 16 n + 7 n bytes of scratch. Cost: O(n^2) per update (O(n^3) worst case when labels
+// collide).
 #pragma once
 
 #include <cstddef>
@@ -33,14 +46,23 @@ struct MorphologyEvent {
 
 class Clustering {
  public:
+  /// A bridge with fewer sensors than this on one side (a sensor hanging by one link)
+  /// still merges.
+  static constexpr std::size_t kMinBridgeSide = 2;
+
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors,
-                                                            std::size_t event_capacity = 0) {
+                                                            std::size_t event_capacity = 0,
+                                                            bool two_link_merges = false) {
     return 5 * arena_bytes<std::uint8_t>(sensors) + 2 * arena_bytes<std::uint16_t>(sensors) +
-           (event_capacity != 0 ? arena_bytes<MorphologyEvent>(event_capacity) : 0);
+           (event_capacity != 0 ? arena_bytes<MorphologyEvent>(event_capacity) : 0) +
+           (two_link_merges ? arena_bytes<std::uint64_t>(2 * sensors) + arena_bytes<std::uint8_t>(7 * sensors)
+                            : 0);
   }
 
   /// event_capacity: how many of the latest morphology events are kept (0: none).
-  bool init(std::size_t sensors, Arena& arena, std::size_t event_capacity = 0);
+  /// two_link_merges: see above.
+  bool init(std::size_t sensors, Arena& arena, std::size_t event_capacity = 0,
+            bool two_link_merges = false);
 
   /// Recomputes the components of the graph R-hat > epsilon. `similarity` is n x n.
   /// Returns the number of clusters.
@@ -70,6 +92,9 @@ class Clustering {
   std::uint8_t find(std::uint8_t x);
   std::uint8_t majority_label(std::uint8_t root, bool untaken_only, std::uint16_t& votes);
   void record_events(std::uint64_t sample);  // labels_ (old) against root_label_ (new)
+  /// Two-link merges: the adjacency words = the graph similarity > epsilon without the
+  /// bridges that would merge clusters of the previous partition.
+  void build_links(std::span<const float> similarity, float epsilon);
   void push_event(MorphologyEvent::Kind kind, std::uint8_t label, std::uint8_t parts,
                   std::uint64_t members, std::uint64_t sample);
 
@@ -81,6 +106,11 @@ class Clustering {
   std::span<std::uint8_t> majority_{};
   std::span<std::uint16_t> majority_votes_{};
   std::span<MorphologyEvent> events_{};  // ring: event s at (s - 1) % capacity
+  // Two-link merges only (empty otherwise; two spans, not nine, for the images' .data):
+  // words: the adjacency (bit j of word i: the link i-j), then the DFS's neighbours not
+  // yet looked at; bytes: 7 arrays of n (see build_links).
+  std::span<std::uint64_t> link_words_{};
+  std::span<std::uint8_t> link_bytes_{};
   std::uint32_t events_total_ = 0;
   bool updated_ = false;  // the first update is not an event
   std::size_t n_ = 0;

@@ -84,8 +84,13 @@ struct EstimatorConfig {
   float similarity_rate = 0.003f;
   /// D, samples by which the null pairs' partner is delayed; 0 = 4 (w + 2T).
   std::uint32_t null_shift = 0;
-  // (Fields ordered so the struct has no padding to spare: it is copied into every
-  // estimator, and the I-a microcontroller image counts its bytes.)
+  /// A merge of two clusters needs two links: one link between them (a bridge of the
+  /// graph R-hat > epsilon) is not enough (Clustering; beyond the paper). The robust
+  /// method sets it.
+  bool two_link_merges = false;
+  // (Fields ordered so the struct has as little padding as it can: it is copied into
+  // every estimator, and the I-a microcontroller image counts its bytes. The last
+  // field's 3 bytes of tail padding are free for the next flag.)
 };
 
 /// The two methods the programs offer, as bundles of the choices above.
@@ -99,13 +104,14 @@ enum class Method : std::uint8_t {
 inline constexpr std::uint8_t kStressSteps = 10;
 
 /// Sets the fields a Method decides (similarity, tdoa, stress_iterations,
-/// exclude_noisy, similarity_distances) and leaves the rest.
+/// exclude_noisy, similarity_distances, two_link_merges) and leaves the rest.
 constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.similarity = m == Method::paper ? Similarity::paper_mean : Similarity::smoothed_curve;
   c.tdoa = m == Method::paper ? TdoaRule::paper_argmax : TdoaRule::confident;
   c.stress_iterations = m == Method::paper ? std::uint8_t{0} : kStressSteps;
   c.exclude_noisy = m != Method::paper;
   c.similarity_distances = m != Method::paper;
+  c.two_link_merges = m != Method::paper;
 }
 
 /// Checks a configuration without touching memory. init() calls it first; it is

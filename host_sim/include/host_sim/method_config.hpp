@@ -25,6 +25,7 @@ namespace bodyschema::host_sim {
   c.similarity_rate = static_cast<float>(m.similarity_rate);
   if (m.stress_iterations >= 0) c.stress_iterations = static_cast<std::uint8_t>(m.stress_iterations);
   if (m.similarity_distances >= 0) c.similarity_distances = m.similarity_distances == 1;
+  if (m.two_link_merges >= 0) c.two_link_merges = m.two_link_merges == 1;
   return c;
 }
 

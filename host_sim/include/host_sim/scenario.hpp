@@ -59,6 +59,9 @@ struct MethodParameters {
   /// similarity before MDS (dsp/similarity_distance.hpp), 0 not; -1: the variant's own
   /// (robust 1, paper 0).
   int similarity_distances = -1;
+  /// [method] two_link_merges: 1: clusters merge only when two links join them (a bridge
+  /// is not enough; dsp/clustering.hpp), 0 not; -1: the variant's own (robust 1, paper 0).
+  int two_link_merges = -1;
 };
 
 struct LightParameters {
