@@ -34,6 +34,14 @@ std::span<const float> SimilarityDistance::blend(std::span<const float> distance
     return in_map(i) && in_map(j) && distances[i * n + j] > 0.0f;
   };
   float* const out = blended_.data();
+  // Calls visit(f, g slot) for each counted pair i < j, in a fixed order.
+  const auto each_counted = [&](auto&& visit) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        if (counted(i, j)) visit(distances[i * n + j], out[i * n + j], similarities[i * n + j]);
+      }
+    }
+  };
   // Pass 1: g of each counted pair, kept in the upper triangle of the output; the means
   // and ranges of f and g.
   std::size_t pairs = 0;
@@ -43,21 +51,17 @@ std::span<const float> SimilarityDistance::blend(std::span<const float> distance
   float max_f = 0.0f;
   float min_g = 0.0f;
   float max_g = 0.0f;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = i + 1; j < n; ++j) {
-      if (!counted(i, j)) continue;
-      const float f = distances[i * n + j];
-      const float g = correlation_distance(similarities[i * n + j]);
-      out[i * n + j] = g;
-      min_f = pairs == 0 || f < min_f ? f : min_f;
-      max_f = pairs == 0 || f > max_f ? f : max_f;
-      min_g = pairs == 0 || g < min_g ? g : min_g;
-      max_g = pairs == 0 || g > max_g ? g : max_g;
-      sum_f += f;
-      sum_g += g;
-      ++pairs;
-    }
-  }
+  each_counted([&](float f, float& g_slot, float similarity) {
+    const float g = correlation_distance(similarity);
+    g_slot = g;
+    min_f = pairs == 0 || f < min_f ? f : min_f;
+    max_f = pairs == 0 || f > max_f ? f : max_f;
+    min_g = pairs == 0 || g < min_g ? g : min_g;
+    max_g = pairs == 0 || g > max_g ? g : max_g;
+    sum_f += f;
+    sum_g += g;
+    ++pairs;
+  });
   // No variation in either cue (a constant g: pure time shifts), too few pairs, or a
   // NaN (every comparison with it is false): nothing to fit.
   if (pairs < 3 || !(max_f > min_f) || !(max_g > min_g)) return distances;
@@ -70,20 +74,16 @@ std::span<const float> SimilarityDistance::blend(std::span<const float> distance
   float fg = 0.0f;
   float g2 = 0.0f;
   float fg0 = 0.0f;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = i + 1; j < n; ++j) {
-      if (!counted(i, j)) continue;
-      const float f = distances[i * n + j];
-      const float g = out[i * n + j];
-      const float df = f - mean_f;
-      const float dg = g - mean_g;
-      ff += df * df;
-      gg += dg * dg;
-      fg += df * dg;
-      g2 += g * g;
-      fg0 += f * g;
-    }
-  }
+  each_counted([&](float f, float& g_slot, float) {
+    const float g = g_slot;
+    const float df = f - mean_f;
+    const float dg = g - mean_g;
+    ff += df * df;
+    gg += dg * dg;
+    fg += df * dg;
+    g2 += g * g;
+    fg0 += f * g;
+  });
   if (!(ff > 0.0f && gg > 0.0f && g2 > 0.0f)) return distances;  // also NaN, Inf
   float r = fg / (std::sqrt(ff) * std::sqrt(gg));
   r = r > 1.0f ? 1.0f : (r < -1.0f ? -1.0f : r);
