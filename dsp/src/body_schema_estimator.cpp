@@ -85,6 +85,14 @@ std::uint16_t plan_round(const EstimatorConfig& c) {
   return best_plan;
 }
 
+// Two-link merges: a lone link that lasts one smoothing horizon of the similarity
+// (1 / lambda_s evaluations, capped at the counter's range) merges all the same.
+std::uint16_t bridge_persistence(const EstimatorConfig& c) {
+  const float rate = c.similarity == Similarity::smoothed_curve ? c.similarity_rate : c.learning_rate;
+  const float horizon = rate > 0.0f ? 1.0f / rate : 65535.0f;
+  return horizon >= 65535.0f ? std::uint16_t{65535} : static_cast<std::uint16_t>(horizon + 0.5f);
+}
+
 }  // namespace
 
 Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::byte> arena) {
@@ -105,7 +113,8 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
                   map_.init(n, config.learning_rate, config.initial_distance,
                             config.initial_similarity, carver) &&
                   mds_.init(n, config.dims, carver) &&
-                  clustering_.init(n, carver, config.event_capacity, config.two_link_merges) &&
+                  clustering_.init(n, carver, config.event_capacity, config.two_link_merges,
+                                   bridge_persistence(config)) &&
                   init_extensions(config, carver);
   r_scratch_ = carver.take<float>(lag_stride(config.max_lag));
   if (!ok || carver.failed()) {

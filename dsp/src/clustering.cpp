@@ -7,7 +7,7 @@ constexpr std::uint8_t kNone = 0xFF;
 }
 
 bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capacity,
-                      bool two_link_merges) {
+                      bool two_link_merges, std::uint16_t bridge_persistence) {
   parent_ = arena.take<std::uint8_t>(sensors);
   labels_ = arena.take<std::uint8_t>(sensors);
   root_label_ = arena.take<std::uint8_t>(sensors);
@@ -18,9 +18,13 @@ bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capac
   events_ = event_capacity != 0 ? arena.take<MorphologyEvent>(event_capacity) : std::span<MorphologyEvent>{};
   link_words_ = {};
   link_bytes_ = {};
+  link_age_ = {};
+  bridge_persistence_ = bridge_persistence == 0 ? std::uint16_t{1} : bridge_persistence;
   if (two_link_merges) {
     link_words_ = arena.take<std::uint64_t>(2 * sensors);
     link_bytes_ = arena.take<std::uint8_t>(7 * sensors);
+    link_age_ = arena.take<std::uint16_t>(sensors * (sensors - 1) / 2);
+    for (std::uint16_t& age : link_age_) age = 0;
   }
   events_total_ = 0;
   updated_ = false;
@@ -82,9 +86,13 @@ void Clustering::build_links(std::span<const float> similarity, float epsilon) {
   }
   for (std::size_t j = 1; j < n; ++j) {
     for (std::size_t i = 0; i < j; ++i) {
+      std::uint16_t& age = link_age_[j * (j - 1) / 2 + i];
       if (similarity[i * n + j] > epsilon) {
         adjacency[i] |= std::uint64_t{1} << j;
         adjacency[j] |= std::uint64_t{1} << i;
+        age = age == 0xFFFF ? age : static_cast<std::uint16_t>(age + 1U);
+      } else {
+        age = 0;
       }
     }
   }
@@ -124,14 +132,34 @@ void Clustering::build_links(std::span<const float> similarity, float epsilon) {
         }
       }
     }
-    // A bridge counts only if it joins sensors of one old cluster, or if one side has
-    // fewer than kMinBridgeSide sensors.
-    for (std::size_t k = 0; k < members; ++k) {
+    // A bridge p-v is dropped when it is all that joins sensors that were apart: its two
+    // sides (v's subtree, contiguous in discovery order, and the rest of the component)
+    // share no old label, each holds at least kMinBridgeSide sensors, and it has not
+    // lasted bridge_persistence_ updates. The first update replaces "no evidence yet"
+    // and drops nothing.
+    if (!updated_) continue;
+    const std::size_t first = discovered[order[0]];
+    for (std::size_t k = 1; k < members; ++k) {
       const std::uint8_t v = order[k];
       const std::uint8_t p = tree_parent[v];
-      if (p == kNone || low[v] <= discovered[p] || labels_[v] == labels_[p]) continue;
+      if (low[v] <= discovered[p]) continue;  // not a bridge
       const std::size_t below = subtree[v];
-      if (below >= kMinBridgeSide && members - below >= kMinBridgeSide) cut[v] = 1;
+      if (below < kMinBridgeSide || members - below < kMinBridgeSide) continue;
+      const std::size_t hi = v > p ? v : p;
+      const std::size_t lo = v > p ? p : v;
+      if (link_age_[hi * (hi - 1) / 2 + lo] >= bridge_persistence_) continue;  // it has lasted
+      const std::size_t from = discovered[v] - first;
+      std::uint64_t inside = 0;
+      std::uint64_t outside = 0;
+      for (std::size_t m = 0; m < members; ++m) {
+        const std::uint64_t bit = std::uint64_t{1} << labels_[order[m]];
+        if (m >= from && m < from + below) {
+          inside |= bit;
+        } else {
+          outside |= bit;
+        }
+      }
+      if ((inside & outside) == 0U) cut[v] = 1;
     }
   }
   for (std::size_t v = 0; v < n; ++v) {

@@ -3,19 +3,22 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <random>
 #include <vector>
 
 namespace bodyschema::dsp {
 namespace {
 
 struct OwnedClustering {
-  explicit OwnedClustering(std::size_t n, std::size_t events = 0, bool two_link = false)
+  explicit OwnedClustering(std::size_t n, std::size_t events = 0, bool two_link = false,
+                           std::uint16_t persistence = 0xFFFF)
       : storage(Clustering::required_bytes(n, events, two_link) + 64) {
     auto* p = storage.data();
     const auto offset =
         (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
     Arena arena({p + offset, Clustering::required_bytes(n, events, two_link)});
-    ok = c.init(n, arena, events, two_link) && !arena.failed() &&
+    ok = c.init(n, arena, events, two_link, persistence) && !arena.failed() &&
          arena.used() == Clustering::required_bytes(n, events, two_link);
   }
   std::vector<std::byte> storage;
@@ -73,16 +76,15 @@ TEST(Clustering, TwoLinkMergesIgnoreOneLinkBetweenClustersAndTakeTwo) {
 }
 
 TEST(Clustering, TwoLinkMergesKeepChainsAndLoneSensors) {
-  // A chain 0-1-2-3-4-5 found link by link from nothing: each link is a bridge, but the
-  // first update joins sensors that were alone (sides of 1) or links a lone sensor,
-  // which always count; and once one cluster, a chain stays one.
+  // A chain 0-1-2-3-4-5 found piece by piece: the pieces of the first update stay apart
+  // while only lone links join them; once one cluster, a chain stays one.
   const std::size_t n = 6;
   std::vector<float> chain(n * n, 0.0f);
   for (std::size_t i = 0; i + 1 < n; ++i) chain[i * n + i + 1] = chain[(i + 1) * n + i] = 0.3f;
   OwnedClustering grow(n, 0, true);
   ASSERT_TRUE(grow.ok);
-  // 0-1 and 2-3 and 4-5 first (pairs: sides of 1), then the chain: 0-1 | 2-3 | 4-5 are
-  // joined by the bridges 1-2 and 3-4, with 2 sensors on each side: held apart.
+  // 0-1 and 2-3 and 4-5 first, then the chain: 0-1 | 2-3 | 4-5 are joined by the
+  // bridges 1-2 and 3-4, with 2 sensors on each side: held apart.
   std::vector<float> pairs(n * n, 0.0f);
   for (const std::size_t i : {0U, 2U, 4U}) pairs[i * n + i + 1] = pairs[(i + 1) * n + i] = 0.3f;
   EXPECT_EQ(grow.c.update(pairs, 0.1f), 3U);
@@ -103,9 +105,183 @@ TEST(Clustering, TwoLinkMergesKeepChainsAndLoneSensors) {
   EXPECT_EQ(lone.c.update(five, 0.1f), 1U);
 }
 
+TEST(Clustering, TwoLinkMergesTakeTheFirstPartitionAsItIs) {
+  // The first update replaces "no evidence yet": a body whose graph is a chain is one
+  // cluster from it, as with single linkage.
+  const std::size_t n = 12;
+  std::vector<float> chain(n * n, 0.0f);
+  for (std::size_t i = 0; i + 1 < n; ++i) chain[i * n + i + 1] = chain[(i + 1) * n + i] = 0.3f;
+  OwnedClustering o(n, 0, true);
+  ASSERT_TRUE(o.ok);
+  EXPECT_EQ(o.c.update(chain, 0.1f), 1U);
+  EXPECT_EQ(o.c.update(chain, 0.1f), 1U);
+}
+
+TEST(Clustering, TwoLinkMergesKeepABridgeWhoseSidesShareAnOldCluster) {
+  // Old clusters A = {0, 1, 2}, B = {3, 4, 5}. Sensor 2 now hangs off A by the one link
+  // 1-2 and links to 3 and 4: the bridge 1-2 has A on both sides, so it is not a merge
+  // of parts that were apart, and it counts (A and B merge through sensor 2). A sensor
+  // that was alone, linked once to A and once to B, is held apart from both.
+  const std::size_t n = 6;
+  OwnedClustering o(n, 0, true);
+  ASSERT_TRUE(o.ok);
+  EXPECT_EQ(o.c.update(two_groups(n, {}), 0.1f), 2U);
+  std::vector<float> s(n * n, 0.0f);
+  for (const auto& [i, j] : {std::pair{0, 1}, {1, 2}, {2, 3}, {2, 4}, {3, 4}, {3, 5}, {4, 5}}) {
+    s[static_cast<std::size_t>(i * 6 + j)] = s[static_cast<std::size_t>(j * 6 + i)] = 0.5f;
+  }
+  EXPECT_EQ(o.c.update(s, 0.1f), 1U);
+  const std::size_t m = 7;
+  OwnedClustering lone(m, 0, true);
+  ASSERT_TRUE(lone.ok);
+  std::vector<float> apart(m * m, 0.0f);
+  for (const auto& [i, j] : {std::pair{0, 1}, {0, 2}, {1, 2}, {3, 4}, {3, 5}, {4, 5}}) {
+    apart[static_cast<std::size_t>(i * 7 + j)] = apart[static_cast<std::size_t>(j * 7 + i)] = 0.5f;
+  }
+  EXPECT_EQ(lone.c.update(apart, 0.1f), 3U);  // {0,1,2}, {3,4,5}, {6}
+  apart[2 * 7 + 6] = apart[6 * 7 + 2] = apart[6 * 7 + 3] = apart[3 * 7 + 6] = 0.5f;
+  EXPECT_EQ(lone.c.update(apart, 0.1f), 3U);  // 2-6 and 6-3 are both bridges
+  EXPECT_NE(lone.c.labels()[6], lone.c.labels()[2]);
+  EXPECT_NE(lone.c.labels()[6], lone.c.labels()[3]);
+}
+
+// The rule restated by brute force: an edge is a bridge if its ends are not connected
+// without it; it is dropped when both sides hold >= kMinBridgeSide sensors, share no old
+// label, and it has lasted fewer than `persistence` updates (never at the first update).
+std::vector<int> brute_force_two_link(const std::vector<std::vector<bool>>& link, const std::vector<int>& old,
+                                      const std::vector<int>& age, int persistence, bool first) {
+  const std::size_t n = link.size();
+  const auto reach = [&](std::size_t from, std::size_t ban_i, std::size_t ban_j,
+                         const std::vector<std::vector<bool>>& g) {
+    std::vector<bool> seen(n, false);
+    std::vector<std::size_t> todo{from};
+    seen[from] = true;
+    while (!todo.empty()) {
+      const std::size_t v = todo.back();
+      todo.pop_back();
+      for (std::size_t u = 0; u < n; ++u) {
+        if (!g[v][u] || seen[u] || (v == ban_i && u == ban_j) || (v == ban_j && u == ban_i)) continue;
+        seen[u] = true;
+        todo.push_back(u);
+      }
+    }
+    return seen;
+  };
+  std::vector<std::vector<bool>> kept = link;
+  for (std::size_t i = 0; i < n && !first; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (!link[i][j]) continue;
+      const std::vector<bool> side_i = reach(i, i, j, link);
+      if (side_i[j]) continue;  // not a bridge
+      const std::vector<bool> side_j = reach(j, i, j, link);
+      std::size_t size_i = 0, size_j = 0;
+      std::uint64_t labels_i = 0, labels_j = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (side_i[k]) ++size_i, labels_i |= std::uint64_t{1} << old[k];
+        if (side_j[k]) ++size_j, labels_j |= std::uint64_t{1} << old[k];
+      }
+      if (size_i >= Clustering::kMinBridgeSide && size_j >= Clustering::kMinBridgeSide &&
+          age[j * (j - 1) / 2 + i] < persistence && (labels_i & labels_j) == 0U) {
+        kept[i][j] = kept[j][i] = false;
+      }
+    }
+  }
+  std::vector<int> component(n, -1);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (component[k] >= 0) continue;
+    const std::vector<bool> c = reach(k, n, n, kept);
+    for (std::size_t m = 0; m < n; ++m) {
+      if (c[m]) component[m] = static_cast<int>(k);
+    }
+  }
+  return component;
+}
+
+TEST(Clustering, TwoLinkMergesMatchTheRuleByBruteForce) {
+  // Two bodies (even and odd sensors), each densely linked inside with gaps, and at each
+  // update none, one or two random links across: the lone ones are the flicker the rule
+  // is for. Checked against the brute-force rule at every update.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (const std::size_t n : {6, 9, 16, 33, 64}) {
+    int differs = 0;  // updates where the rule changes the partition single linkage gives
+    const int persistence = 4;
+    OwnedClustering o(n, 0, true, persistence);
+    ASSERT_TRUE(o.ok);
+    std::vector<int> age(n * (n - 1) / 2, 0);
+    std::uniform_int_distribution<std::size_t> pick(0, n / 2 - 1);
+    for (int step = 0; step < 150; ++step) {
+      std::vector<std::vector<bool>> link(n, std::vector<bool>(n, false));
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = i + 1; j < n; ++j) {
+          if (i % 2 == j % 2) link[i][j] = link[j][i] = u(rng) < 0.5;
+        }
+      }
+      const double draw = u(rng);
+      const int across = step == 0 ? 0 : (draw < 0.5 ? 1 : (draw < 0.75 ? 2 : 0));
+      for (int k = 0; k < across; ++k) {
+        const std::size_t even = 2 * pick(rng);
+        const std::size_t odd = 2 * pick(rng) + 1;
+        link[even][odd] = link[odd][even] = true;
+      }
+      std::vector<float> s(n * n, 0.05f);
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = i + 1; j < n; ++j) {
+          s[i * n + j] = s[j * n + i] = link[i][j] ? 0.5f : 0.05f;
+          int& a = age[j * (j - 1) / 2 + i];
+          a = link[i][j] ? a + 1 : 0;
+        }
+      }
+      std::vector<int> old(o.c.labels().begin(), o.c.labels().end());
+      const std::vector<int> expect = brute_force_two_link(link, old, age, persistence, step == 0);
+      const std::vector<int> single = brute_force_two_link(link, old, age, persistence, true);
+      o.c.update(s, 0.1f);
+      bool same_as_single = true;
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = 0; j < n; ++j) {
+          ASSERT_EQ(expect[i] == expect[j], o.c.labels()[i] == o.c.labels()[j])
+              << "n " << n << " step " << step << " sensors " << i << ", " << j;
+          same_as_single = same_as_single && (single[i] == single[j]) == (expect[i] == expect[j]);
+        }
+      }
+      differs += same_as_single ? 0 : 1;
+    }
+    EXPECT_GT(differs, 5) << "n " << n << ": the cases should exercise the rule";
+  }
+}
+
+TEST(Clustering, TwoLinkMergesLetALoneLinkThatLastsMerge) {
+  // Pieces joined only by a chain of links (a limb with sensors in a line) merge once
+  // each lone link has lasted `persistence` updates in a row; a link that drops out
+  // starts again.
+  const std::size_t n = 6;
+  std::vector<float> pairs(n * n, 0.0f);
+  for (const std::size_t i : {0U, 2U, 4U}) pairs[i * n + i + 1] = pairs[(i + 1) * n + i] = 0.3f;
+  std::vector<float> chain = pairs;
+  for (const std::size_t i : {1U, 3U}) chain[i * n + i + 1] = chain[(i + 1) * n + i] = 0.3f;
+  OwnedClustering o(n, 4, true, 5);
+  ASSERT_TRUE(o.ok);
+  EXPECT_EQ(o.c.update(pairs, 0.1f), 3U);
+  for (int k = 1; k < 5; ++k) EXPECT_EQ(o.c.update(chain, 0.1f), 3U) << "update " << k;
+  EXPECT_EQ(o.c.update(pairs, 0.1f), 3U);  // the lone links drop out: their ages restart
+  for (int k = 1; k < 5; ++k) EXPECT_EQ(o.c.update(chain, 0.1f), 3U) << "update " << k;
+  EXPECT_EQ(o.c.update(chain, 0.1f), 1U);  // the fifth update in a row
+  EXPECT_EQ(o.c.event_count(), 1U);        // one merge of three clusters
+  const MorphologyEvent e = o.c.event_ring()[0];
+  EXPECT_EQ(e.kind, MorphologyEvent::Kind::merge);
+  EXPECT_EQ(e.parts, 3U);
+  // 64 sensors, the bridge at sensor 63: held apart, then merged once it has lasted.
+  OwnedClustering big(64, 0, true, 3);
+  ASSERT_TRUE(big.ok);
+  EXPECT_EQ(big.c.update(two_groups(64, {}), 0.1f), 2U);
+  EXPECT_EQ(big.c.update(two_groups(64, {{0, 63}}), 0.1f), 2U);
+  EXPECT_EQ(big.c.update(two_groups(64, {{0, 63}}), 0.1f), 2U);
+  EXPECT_EQ(big.c.update(two_groups(64, {{0, 63}}), 0.1f), 1U);
+}
+
 TEST(Clustering, TwoLinkMergesNeedTheirScratchAndNothingElseChanges) {
   EXPECT_EQ(Clustering::required_bytes(12, 8, true) - Clustering::required_bytes(12, 8, false),
-            arena_bytes<std::uint64_t>(24) + arena_bytes<std::uint8_t>(84));
+            arena_bytes<std::uint64_t>(24) + arena_bytes<std::uint8_t>(84) + arena_bytes<std::uint16_t>(66));
   // Without a link between clusters, both rules give the same labels on a sequence of
   // block partitions.
   const std::size_t n = 10;

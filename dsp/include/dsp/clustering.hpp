@@ -11,16 +11,22 @@
 // Two-link merges (beyond the paper; issue 7, EstimatorConfig::two_link_merges): single
 // linkage merges two clusters on one pair crossing epsilon, and one pair of independent
 // bodies whose smoothed similarity flickers over the threshold for a few evaluations
-// joins them for that long. With two-link merges, an edge that would join two clusters
-// of the previous partition does not count while it is a bridge of the graph (its
-// removal disconnects it) with at least kMinBridgeSide sensors on each side: two
-// clusters merge once no single link's loss would part them, i.e. two links join them
-// (Tarjan's bridge test, one depth-first pass, iterative). Splits are as before, and so is every link inside a
-// cluster, so a body held together by a chain of links is not cut. Measured on
-// Experiment II (docs/REPRODUCTION.md).
+// joins them for that long. With two-link merges, an edge of the graph R-hat > epsilon
+// is not counted while it is a bridge (its removal disconnects its component, Tarjan's
+// test in one iterative depth-first pass) whose two sides
+//   - share no label of the previous partition (it is all that joins sensors that were
+//     apart: a chain inside one old cluster is kept),
+//   - hold at least kMinBridgeSide sensors each (a lone sensor joins by one link), and
+//   - has lasted fewer than `bridge_persistence` updates in a row (the estimator: one
+//     smoothing horizon of the similarity, 1/lambda_s evaluations; so pieces joined
+//     only by a chain, a limb with sensors in a line, do join in the end).
+// The first update, which replaces "no evidence yet", drops nothing. Two parts that were
+// apart merge at once when two links join them. A sensor linked by one link to each of
+// two old clusters is held apart from both. Measured on Experiment II
+// (docs/REPRODUCTION.md).
 //
 // Memory: 9 n bytes, plus 32 bytes per kept morphology event; with two-link merges also
-// 16 n + 7 n bytes of scratch. Cost: O(n^2) per update (O(n^3) worst case when labels
+// 16 n + 7 n bytes of scratch and 2 bytes per pair of link ages. Cost: O(n^2) per update (O(n^3) worst case when labels
 // collide).
 #pragma once
 
@@ -55,14 +61,17 @@ class Clustering {
                                                             bool two_link_merges = false) {
     return 5 * arena_bytes<std::uint8_t>(sensors) + 2 * arena_bytes<std::uint16_t>(sensors) +
            (event_capacity != 0 ? arena_bytes<MorphologyEvent>(event_capacity) : 0) +
-           (two_link_merges ? arena_bytes<std::uint64_t>(2 * sensors) + arena_bytes<std::uint8_t>(7 * sensors)
+           (two_link_merges ? arena_bytes<std::uint64_t>(2 * sensors) + arena_bytes<std::uint8_t>(7 * sensors) +
+                                  arena_bytes<std::uint16_t>(sensors * (sensors - 1) / 2)
                             : 0);
   }
 
   /// event_capacity: how many of the latest morphology events are kept (0: none).
-  /// two_link_merges: see above.
+  /// two_link_merges: see above; a lone link that has lasted `bridge_persistence`
+  /// updates in a row merges all the same (a body whose graph is a chain is not kept
+  /// apart for ever; the default: never). 0 is taken as 1.
   bool init(std::size_t sensors, Arena& arena, std::size_t event_capacity = 0,
-            bool two_link_merges = false);
+            bool two_link_merges = false, std::uint16_t bridge_persistence = 0xFFFF);
 
   /// Recomputes the components of the graph R-hat > epsilon. `similarity` is n x n.
   /// Returns the number of clusters.
@@ -111,6 +120,8 @@ class Clustering {
   // yet looked at; bytes: 7 arrays of n (see build_links).
   std::span<std::uint64_t> link_words_{};
   std::span<std::uint8_t> link_bytes_{};
+  std::span<std::uint16_t> link_age_{};  // pair j(j-1)/2 + i: updates in a row with the link
+  std::uint16_t bridge_persistence_ = 1;
   std::uint32_t events_total_ = 0;
   bool updated_ = false;  // the first update is not an event
   std::size_t n_ = 0;
