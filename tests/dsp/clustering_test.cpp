@@ -53,6 +53,21 @@ std::vector<float> two_groups(std::size_t n, std::initializer_list<std::pair<std
   return s;
 }
 
+// n x n similarities: `value` on the given links (both ways), 0 elsewhere.
+std::vector<float> linked(std::size_t n, std::initializer_list<std::pair<std::size_t, std::size_t>> links,
+                          float value = 0.3f) {
+  std::vector<float> s(n * n, 0.0f);
+  for (const auto& [i, j] : links) s[i * n + j] = s[j * n + i] = value;
+  return s;
+}
+
+// The chain 0-1-...-(n-1).
+std::vector<float> chain_of(std::size_t n) {
+  std::vector<float> s(n * n, 0.0f);
+  for (std::size_t i = 0; i + 1 < n; ++i) s[i * n + i + 1] = s[(i + 1) * n + i] = 0.3f;
+  return s;
+}
+
 TEST(Clustering, TwoLinkMergesIgnoreOneLinkBetweenClustersAndTakeTwo) {
   for (const std::size_t n : {8, 12, 24, 64}) {
     OwnedClustering two(n, 4, true);
@@ -79,14 +94,12 @@ TEST(Clustering, TwoLinkMergesKeepChainsAndLoneSensors) {
   // A chain 0-1-2-3-4-5 found piece by piece: the pieces of the first update stay apart
   // while only lone links join them; once one cluster, a chain stays one.
   const std::size_t n = 6;
-  std::vector<float> chain(n * n, 0.0f);
-  for (std::size_t i = 0; i + 1 < n; ++i) chain[i * n + i + 1] = chain[(i + 1) * n + i] = 0.3f;
+  const std::vector<float> chain = chain_of(n);
   OwnedClustering grow(n, 0, true);
   ASSERT_TRUE(grow.ok);
   // 0-1 and 2-3 and 4-5 first, then the chain: 0-1 | 2-3 | 4-5 are joined by the
   // bridges 1-2 and 3-4, with 2 sensors on each side: held apart.
-  std::vector<float> pairs(n * n, 0.0f);
-  for (const std::size_t i : {0U, 2U, 4U}) pairs[i * n + i + 1] = pairs[(i + 1) * n + i] = 0.3f;
+  const std::vector<float> pairs = linked(n, {{0, 1}, {2, 3}, {4, 5}});
   EXPECT_EQ(grow.c.update(pairs, 0.1f), 3U);
   EXPECT_EQ(grow.c.update(chain, 0.1f), 3U);
   // With a cycle closing it (5-0), no link is a bridge: one cluster.
@@ -109,8 +122,7 @@ TEST(Clustering, TwoLinkMergesTakeTheFirstPartitionAsItIs) {
   // The first update replaces "no evidence yet": a body whose graph is a chain is one
   // cluster from it, as with single linkage.
   const std::size_t n = 12;
-  std::vector<float> chain(n * n, 0.0f);
-  for (std::size_t i = 0; i + 1 < n; ++i) chain[i * n + i + 1] = chain[(i + 1) * n + i] = 0.3f;
+  const std::vector<float> chain = chain_of(n);
   OwnedClustering o(n, 0, true);
   ASSERT_TRUE(o.ok);
   EXPECT_EQ(o.c.update(chain, 0.1f), 1U);
@@ -126,21 +138,14 @@ TEST(Clustering, TwoLinkMergesKeepABridgeWhoseSidesShareAnOldCluster) {
   OwnedClustering o(n, 0, true);
   ASSERT_TRUE(o.ok);
   EXPECT_EQ(o.c.update(two_groups(n, {}), 0.1f), 2U);
-  std::vector<float> s(n * n, 0.0f);
-  for (const auto& [i, j] : {std::pair{0, 1}, {1, 2}, {2, 3}, {2, 4}, {3, 4}, {3, 5}, {4, 5}}) {
-    s[static_cast<std::size_t>(i * 6 + j)] = s[static_cast<std::size_t>(j * 6 + i)] = 0.5f;
-  }
-  EXPECT_EQ(o.c.update(s, 0.1f), 1U);
+  EXPECT_EQ(o.c.update(linked(n, {{0, 1}, {1, 2}, {2, 3}, {2, 4}, {3, 4}, {3, 5}, {4, 5}}, 0.5f), 0.1f), 1U);
   const std::size_t m = 7;
   OwnedClustering lone(m, 0, true);
   ASSERT_TRUE(lone.ok);
-  std::vector<float> apart(m * m, 0.0f);
-  for (const auto& [i, j] : {std::pair{0, 1}, {0, 2}, {1, 2}, {3, 4}, {3, 5}, {4, 5}}) {
-    apart[static_cast<std::size_t>(i * 7 + j)] = apart[static_cast<std::size_t>(j * 7 + i)] = 0.5f;
-  }
-  EXPECT_EQ(lone.c.update(apart, 0.1f), 3U);  // {0,1,2}, {3,4,5}, {6}
-  apart[2 * 7 + 6] = apart[6 * 7 + 2] = apart[6 * 7 + 3] = apart[3 * 7 + 6] = 0.5f;
-  EXPECT_EQ(lone.c.update(apart, 0.1f), 3U);  // 2-6 and 6-3 are both bridges
+  EXPECT_EQ(lone.c.update(linked(m, {{0, 1}, {0, 2}, {1, 2}, {3, 4}, {3, 5}, {4, 5}}, 0.5f), 0.1f),
+            3U);  // {0,1,2}, {3,4,5}, {6}
+  EXPECT_EQ(lone.c.update(linked(m, {{0, 1}, {0, 2}, {1, 2}, {3, 4}, {3, 5}, {4, 5}, {2, 6}, {6, 3}}, 0.5f), 0.1f),
+            3U);  // 2-6 and 6-3 are both bridges
   EXPECT_NE(lone.c.labels()[6], lone.c.labels()[2]);
   EXPECT_NE(lone.c.labels()[6], lone.c.labels()[3]);
 }
@@ -255,10 +260,8 @@ TEST(Clustering, TwoLinkMergesLetALoneLinkThatLastsMerge) {
   // each lone link has lasted `persistence` updates in a row; a link that drops out
   // starts again.
   const std::size_t n = 6;
-  std::vector<float> pairs(n * n, 0.0f);
-  for (const std::size_t i : {0U, 2U, 4U}) pairs[i * n + i + 1] = pairs[(i + 1) * n + i] = 0.3f;
-  std::vector<float> chain = pairs;
-  for (const std::size_t i : {1U, 3U}) chain[i * n + i + 1] = chain[(i + 1) * n + i] = 0.3f;
+  const std::vector<float> pairs = linked(n, {{0, 1}, {2, 3}, {4, 5}});
+  const std::vector<float> chain = chain_of(n);
   OwnedClustering o(n, 4, true, 5);
   ASSERT_TRUE(o.ok);
   EXPECT_EQ(o.c.update(pairs, 0.1f), 3U);
