@@ -16,6 +16,7 @@ add_library(bodyschema_dsp STATIC
   src/power_iteration_mds.cpp
   src/stress_refinement.cpp
   src/similarity_distance.cpp
+  src/zero_lag_distance.cpp
   src/noise_monitor.cpp
   src/clustering.cpp
   src/body_schema_estimator.cpp

@@ -50,6 +50,10 @@ std::uint16_t plan_round(const EstimatorConfig& c) {
   }
   load[k - 1] += 18 * n * n;  // double centring
   if (c.similarity_distances) load[k - 1] += 100 * pairs;  // SimilarityDistance::blend (measured ~96)
+  if (c.zero_lag_distances) {  // ZeroLagDistance::select: 9 x (B, 4 products of B with n x dims)
+    load[k - 1] += (ZeroLagDistance::kWeightSteps + 1) *
+                   (12 + 8 * (ZeroLagDistance::kWarmIterations + 1) * dims) * n * n;
+  }
   std::size_t vector_cost[kMaxDims] = {};
   for (std::size_t v = 0; v < dims; ++v) {
     vector_cost[v] = std::size_t{c.mds_iterations} * n * (11 * n + 22 * v) + 200;
@@ -136,7 +140,8 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
                     std::is_trivially_destructible_v<ConfidentDistance> &&
                     std::is_trivially_destructible_v<StressRefinement> &&
                     std::is_trivially_destructible_v<NoiseMonitor> &&
-                    std::is_trivially_destructible_v<SimilarityDistance>,
+                    std::is_trivially_destructible_v<SimilarityDistance> &&
+                    std::is_trivially_destructible_v<ZeroLagDistance>,
                 "they live in the arena and are never destroyed");
   smoothed_ = nullptr;
   null_ = nullptr;
@@ -179,6 +184,13 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
     if (carver.failed()) return false;
     blend_ = new (place.data()) SimilarityDistance();
     if (!blend_->init(config.sensor_count, carver)) return false;
+  }
+  zero_lag_ = nullptr;
+  if (config.zero_lag_distances) {  // validate(): only with the smoothed curves
+    const std::span<std::byte> place = carver.take<std::byte>(sizeof(ZeroLagDistance));
+    if (carver.failed()) return false;
+    zero_lag_ = new (place.data()) ZeroLagDistance();
+    if (!zero_lag_->init(config.sensor_count, config.dims, carver)) return false;
   }
   if (uses_null(config)) {
     const std::span<std::byte> place = carver.take<std::byte>(sizeof(NullSimilarity));
@@ -323,6 +335,12 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
     // pairs of a body larger than T (whose similarity has faded too) become paths.
     std::span<const float> d = map_.distances();
     if (blend_ != nullptr) d = blend_->blend(d, map_.similarities(), mds_.included_mask());
+    // The zero-lag cue where it makes d more like a map; not while the last completion
+    // found the body larger than T (d then holds lower bounds).
+    if (zero_lag_ != nullptr && smoothed_ != nullptr) {
+      d = zero_lag_->select(d, *smoothed_, mds_.included_mask(),
+                            confident_ != nullptr && confident_->larger_than_lags());
+    }
     if (confident_ != nullptr) d = confident_->complete(d, mds_.included_mask());
     mds_.begin_update(d);
     if (stress_ != nullptr) stress_->begin(d, mds_.included_mask());

@@ -77,6 +77,12 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
   return s;
 }
 
+float SmoothedCorrelation::zero_lag(std::size_t i, std::size_t j) const {
+  const std::size_t p = (i < j ? pair_index(i, j) : pair_index(j, i)) * stride_ + max_lag_;
+  const float b = denominator_[p];
+  return b > 0.0f ? numerator_[p] / b : 0.0f;
+}
+
 void SmoothedCorrelation::curve(std::size_t i, std::size_t j, std::span<float> out) const {
   const std::size_t p = pair_index(i, j);
   const float* a = numerator_.data() + p * stride_;

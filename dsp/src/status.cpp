@@ -25,6 +25,8 @@ const char* to_string(Status status) {
       return "similarity_rate (lambda_s, the curve smoothing rate) must be in (0, 1]";
     case Status::arena_too_small: return "arena is smaller than BodySchemaEstimator::required_bytes(config)";
     case Status::arena_misaligned: return "arena is not aligned to kArenaAlignment (32 bytes)";
+    case Status::zero_lag_needs_smoothed_curve:
+      return "zero_lag_distances needs similarity = smoothed_curve (it reads the smoothed curves)";
   }
   return "unknown status";
 }

@@ -157,7 +157,8 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
   c.similarity = dsp::Similarity::paper_mean;
   c.event_capacity = 0;  // counted, not kept: the images' RAM
   // --method first, wherever it is, so that the options it decides (--tdoa,
-  // --stress-iterations, --exclude-noisy, --similarity-distances, --two-link-merges) override it
+  // --stress-iterations, --exclude-noisy, --similarity-distances, --two-link-merges,
+  // --zero-lag-distances) override it
   // in any order, as on the host.
   for (std::size_t m = k; m + 1 < count; m += 2) {
     if (std::string_view(tokens[m]) != "--method") continue;
@@ -218,6 +219,10 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       std::uint8_t on = 0;
       ok = parse_integer(value, on) && on <= 1;
       c.two_link_merges = on == 1;
+    } else if (option == "--zero-lag-distances") {
+      std::uint8_t on = 0;
+      ok = parse_integer(value, on) && on <= 1;
+      c.zero_lag_distances = on == 1;
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

@@ -23,6 +23,9 @@
 //                           before MDS (default 0; robust 1)
 //     --two-link-merges 0|1 two clusters merge only when two links join them (default 0;
 //                           robust 1)
+//     --zero-lag-distances 0|1  blend in the zero-lag correlation distance where it makes
+//                           the distances more like a map (default 0; robust 1; needs the
+//                           smoothed curves of --method robust)
 //                           (--method is applied first, so these override it in any order)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //

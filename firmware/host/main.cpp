@@ -64,6 +64,7 @@ struct MethodOverrides {
   std::optional<std::uint8_t> stress_iterations;
   std::optional<int> similarity_distances;
   std::optional<int> two_link_merges;
+  std::optional<int> zero_lag_distances;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--method", method,
@@ -87,6 +88,11 @@ struct MethodOverrides {
                    "1: two clusters merge only when two links join them, not one (a bridge of "
                    "the similarity graph); robust 1, paper 0")
         ->check(CLI::IsMember({0, 1}));
+    cmd.add_option("--zero-lag-distances", zero_lag_distances,
+                   "1: blend the distances with the signals' zero-lag correlation distance where "
+                   "that makes them more like a map (least strain), if the two maps agree; "
+                   "needs the robust similarity (robust 1, paper 0)")
+        ->check(CLI::IsMember({0, 1}));
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
     cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
@@ -107,6 +113,7 @@ struct MethodOverrides {
     if (stress_iterations) c.stress_iterations = *stress_iterations;
     if (similarity_distances) c.similarity_distances = *similarity_distances == 1;
     if (two_link_merges) c.two_link_merges = *two_link_merges == 1;
+    if (zero_lag_distances) c.zero_lag_distances = *zero_lag_distances == 1;
   }
 };
 
@@ -184,6 +191,7 @@ struct RunResult {
   std::uint64_t noisy = 0;     // of those, the ones far noisier than the others
   std::optional<std::pair<std::uint64_t, std::uint64_t>> confident;  // (ambiguous, completed)
   std::optional<std::pair<float, float>> blend;  // last (agreement r, similarity weight w)
+  std::optional<std::pair<float, float>> zero_lag;  // last (weight w, consistency ratio)
 };
 
 /// A file as a firmware::TextOutput, for --dump: the same SchemaText the target images write.
@@ -279,6 +287,9 @@ RunResult run_once(hal::SampleSource& source, const dsp::EstimatorConfig& config
   }
   if (const dsp::SimilarityDistance* b = est.get().similarity_distance(); b != nullptr) {
     result.blend = std::pair{b->agreement(), b->weight()};
+  }
+  if (const dsp::ZeroLagDistance* z = est.get().zero_lag_distance(); z != nullptr) {
+    result.zero_lag = std::pair{z->weight(), z->consistency()};
   }
   result.source = source.stats();
   return result;
@@ -492,6 +503,10 @@ void print_counters(const RunResult& r) {
   if (r.blend) {
     std::printf(", similarity distances r %.2f weight %.2f", static_cast<double>(r.blend->first),
                 static_cast<double>(r.blend->second));
+  }
+  if (r.zero_lag) {
+    std::printf(", zero-lag distances weight %.3f (consistency %.2f)",
+                static_cast<double>(r.zero_lag->first), static_cast<double>(r.zero_lag->second));
   }
   std::printf(", MDS updates %llu, source: missing %llu, gaps %llu, malformed %llu\n",
               static_cast<unsigned long long>(r.counters.mds_updates),

@@ -296,9 +296,11 @@ void read_method(TableReader method, MethodParameters& m) {
   m.similarity_distances = static_cast<int>(
       method.integer("similarity_distances", 0, 1, m.similarity_distances));
   m.two_link_merges = static_cast<int>(method.integer("two_link_merges", 0, 1, m.two_link_merges));
+  m.zero_lag_distances =
+      static_cast<int>(method.integer("zero_lag_distances", 0, 1, m.zero_lag_distances));
   method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
                            "variant", "similarity_rate", "tdoa", "stress_iterations",
-                           "similarity_distances", "two_link_merges"}));
+                           "similarity_distances", "two_link_merges", "zero_lag_distances"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

@@ -184,11 +184,41 @@ void BM_SimilarityBlend(benchmark::State& state) {
   state.SetLabel("n=" + std::to_string(n) + " weight=" + std::to_string(blend.weight()));
 }
 
+// The robust method's zero-lag cue before each MDS update (ZeroLagDistance::select:
+// nine candidate weights, once per K samples), warm as in the estimator: n sensors on a
+// ring, noisy distances and a faithful cue, so the blend is taken.
+void BM_ZeroLagSelect(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  const std::size_t bytes = bodyschema::dsp::ZeroLagDistance::required_bytes(n);
+  std::vector<std::byte> mem(bytes + 64);
+  void* p = mem.data();
+  std::size_t space = mem.size();
+  std::align(bodyschema::dsp::kArenaAlignment, bytes, p, space);
+  bodyschema::dsp::Arena arena({static_cast<std::byte*>(p), space});
+  bodyschema::dsp::ZeroLagDistance zero_lag;
+  zero_lag.init(n, 2, arena);
+  std::vector<float> d(n * n), s0(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double a = 6.283185307 * static_cast<double>(i > j ? i - j : j - i) / static_cast<double>(n);
+      const float chord = static_cast<float>(std::sqrt(2.0 - 2.0 * std::cos(a)));
+      d[i * n + j] = i == j ? 0.0f : 5.0f + 30.0f * chord * (1.0f + 0.3f * (static_cast<float>((i + j) % 7) - 3.0f) / 3.0f);
+      s0[i * n + j] = 1.0f - 0.125f * chord * chord;
+    }
+  }
+  (void)zero_lag.select(d, s0, ~std::uint64_t{0}, false);  // the cold round
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(zero_lag.select(d, s0, ~std::uint64_t{0}, false).data());
+  }
+  state.SetLabel("n=" + std::to_string(n) + " weight=" + std::to_string(zero_lag.weight()));
+}
+
 BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchEveryTen)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MdsUpdate)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StressRefine)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SimilarityBlend)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ZeroLagSelect)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 
 // Console output plus a closing table: per-sample time of both ways and their ratio.
 // With repetitions only the medians count (the mean, stddev and cv rows are skipped).

@@ -35,3 +35,5 @@ add_test(NAME static_config_rejected
 # Passes only when the build fails for the right reason (the output names it).
 set_tests_properties(static_config_rejected PROPERTIES LABELS "unit;dsp"
   PASS_REGULAR_EXPRESSION "invalid EstimatorConfig")
+bodyschema_test(zero_lag_distance_test SOURCES zero_lag_distance_test.cpp LABELS "unit;dsp"
+  LIBS bodyschema::dsp Eigen3::Eigen)

@@ -42,6 +42,7 @@ TEST(BodySchemaEstimator, RequiredBytesIsExactlyWhatInitTakes) {
           c.exclude_noisy = variant % 2 == 0;
           c.similarity_distances = variant % 2 == 0;
           c.two_link_merges = variant % 2 == 0;
+          c.zero_lag_distances = c.similarity == Similarity::smoothed_curve;
           if (variant == 4) c.event_capacity = 0;  // as in the microcontroller images
           c.tdoa = TdoaRule::confident;
         }

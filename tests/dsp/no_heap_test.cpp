@@ -102,6 +102,7 @@ EstimatorConfig robust(EstimatorConfig c) {
   c.exclude_noisy = true;
   c.similarity_distances = true;
   c.two_link_merges = true;
+  c.zero_lag_distances = true;
   c.null_shift = 10;  // the null pairs are evaluated within the test's short stream
   return c;
 }

@@ -216,6 +216,14 @@ TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
   const Scenario single_link = parse_scenario(
       replaced(read_text("ia_rotate"), "[method]", "[method]\ntwo_link_merges = 0"), "s.toml");
   EXPECT_FALSE(estimator_config(single_link.method, 12).two_link_merges);
+  EXPECT_TRUE(estimator_config(tdoa.method, 12).zero_lag_distances);
+  EXPECT_FALSE(estimator_config(paper.method, 12).zero_lag_distances);
+  const Scenario zero_lag_off = parse_scenario(
+      replaced(read_text("ia_rotate"), "[method]", "[method]\nzero_lag_distances = 0"), "s.toml");
+  EXPECT_FALSE(estimator_config(zero_lag_off.method, 12).zero_lag_distances);
+  EXPECT_THROW(parse_scenario(replaced(read_text("ia_rotate"), "[method]", "[method]\nzero_lag_distances = 2"),
+                              "s.toml"),
+               ScenarioError);
 }
 
 TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {

@@ -69,6 +69,14 @@ double procrustes_at(const Outcome& o, std::uint64_t step) {
   return 1e9;
 }
 
+// e_r (eq. 11) with the mirror image allowed: the measure the paper's numbers compare with.
+double mirror_at(const Outcome& o, std::uint64_t step) {
+  for (const auto& r : o.rows)
+    if (r.step >= step && r.relative_mirror) return *r.relative_mirror;
+  ADD_FAILURE() << "no error row at step " << step;
+  return 1e9;
+}
+
 TEST(PaperScenarios, IaObstacleAvoidanceThreeSeedsWithinPointFifteenBy8000Steps) {
   double sum = 0.0;
   for (std::uint64_t seed : {1, 2, 3}) {
@@ -82,15 +90,41 @@ TEST(PaperScenarios, IaObstacleAvoidanceThreeSeedsWithinPointFifteenBy8000Steps)
   EXPECT_LE(sum / 3.0, 0.15);
 }
 
-// Fast start (beyond the paper): F-hat blended with the correlation distance of the
-// similarity (SimilarityDistance) maps I-a (c) better at 2,000 steps than F-hat alone,
-// on the same streams (seeds 1-3: 0.086 against 0.101; 10 seeds 0.104 against 0.136).
+// Fast start (beyond the paper; issue 7): by 2,000 steps I-a (c) reaches the accuracy
+// the paper reports at 8,000 (Fig. 6: e_r 0.1), on 10 seeds, with the zero-lag
+// correlation distance (ZeroLagDistance) and without it far from it on the same streams
+// (10 seeds when written: e_r mirror 0.073 against 0.131, Procrustes 0.062 against 0.104).
+TEST(PaperScenarios, IaFastStartReachesThePapersEightThousandStepAccuracyBy2000Steps) {
+  double mirror = 0.0, procrustes = 0.0, mirror_off = 0.0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    host_sim::Scenario s = host_sim::load_scenario("ia_avoid");
+    s.steps = 2000;
+    const Outcome on = run(s, seed);
+    s.method.zero_lag_distances = 0;
+    const Outcome off = run(s, seed);
+    std::printf("ia_avoid seed %llu, 2000 steps: e_r mirror %.4f (procrustes %.4f); without the "
+                "zero-lag cue %.4f (%.4f)\n",
+                static_cast<unsigned long long>(seed), mirror_at(on, 2000), procrustes_at(on, 2000),
+                mirror_at(off, 2000), procrustes_at(off, 2000));
+    mirror += mirror_at(on, 2000) / 10.0;
+    procrustes += procrustes_at(on, 2000) / 10.0;
+    mirror_off += mirror_at(off, 2000) / 10.0;
+  }
+  EXPECT_LE(mirror, 0.10);
+  EXPECT_LE(procrustes, 0.10);
+  EXPECT_LT(mirror, mirror_off - 0.02);
+}
+
+// F-hat blended with the correlation distance of the similarity (SimilarityDistance,
+// without the zero-lag cue) maps I-a (c) better at 2,000 steps than F-hat alone, on
+// the same streams (seeds 1-3: 0.086 against 0.101; 10 seeds 0.104 against 0.136).
 TEST(PaperScenarios, IaFastStartSimilarityDistancesBeatFhatAloneAt2000Steps) {
   double blended = 0.0;
   double alone = 0.0;
   for (std::uint64_t seed : {1, 2, 3}) {
     host_sim::Scenario s = host_sim::load_scenario("ia_avoid");
     s.steps = 2000;
+    s.method.zero_lag_distances = 0;
     const double b = procrustes_at(run(s, seed), 2000);
     s.method.similarity_distances = 0;
     const double a = procrustes_at(run(s, seed), 2000);

@@ -103,6 +103,11 @@ TEST(TargetOptions, SimilarityDistancesFollowTheMethodAndOverrideIt) {
   EXPECT_TRUE(parse("image.elf --two-link-merges 1").options.config.two_link_merges);
   EXPECT_FALSE(parse("image.elf --two-link-merges 0 --method robust").options.config.two_link_merges);
   EXPECT_FALSE(parse("image.elf --two-link-merges 3").ok);
+  EXPECT_FALSE(parse("image.elf").options.config.zero_lag_distances);
+  EXPECT_TRUE(parse("image.elf --method robust").options.config.zero_lag_distances);
+  EXPECT_TRUE(parse("image.elf --zero-lag-distances 1").options.config.zero_lag_distances);
+  EXPECT_FALSE(parse("image.elf --zero-lag-distances 0 --method robust").options.config.zero_lag_distances);
+  EXPECT_FALSE(parse("image.elf --zero-lag-distances 2").ok);
 }
 
 TEST(TargetOptions, EveryOption) {

@@ -18,6 +18,9 @@
 //                    (config.similarity_distances) SimilarityDistance: F-hat blended
 //                                                with the signals' correlation distance
 //                    (config.two_link_merges)    Clustering: a merge needs two links
+//                    (config.zero_lag_distances) ZeroLagDistance: the signals' zero-lag
+//                                                correlation distance, where it makes
+//                                                the distances more like a map
 //
 // Schedule. Each pair is evaluated every K samples (the paper evaluates every 10 steps
 // "to reduce computational cost"). The pairs are split into K equal slices and slice
@@ -54,6 +57,7 @@
 #include "dsp/null_similarity.hpp"
 #include "dsp/power_iteration_mds.hpp"
 #include "dsp/similarity_distance.hpp"
+#include "dsp/zero_lag_distance.hpp"
 #include "dsp/smoothed_correlation.hpp"
 #include "dsp/status.hpp"
 #include "dsp/stress_refinement.hpp"
@@ -106,7 +110,10 @@ class BodySchemaEstimator {
                             : 0) +
            (c.similarity_distances ? arena_bytes<std::byte>(sizeof(SimilarityDistance)) +
                                          SimilarityDistance::required_bytes(c.sensor_count)
-                                   : 0);
+                                   : 0) +
+           (c.zero_lag_distances ? arena_bytes<std::byte>(sizeof(ZeroLagDistance)) +
+                                       ZeroLagDistance::required_bytes(c.sensor_count)
+                                 : 0);
   }
   [[nodiscard]] static constexpr bool uses_null(const EstimatorConfig& c) {
     return c.similarity == Similarity::smoothed_curve && c.auto_epsilon;
@@ -181,6 +188,9 @@ class BodySchemaEstimator {
   /// The blend of F-hat with the correlation distance (its last agreement and weight):
   /// nullptr unless config().similarity_distances.
   [[nodiscard]] const SimilarityDistance* similarity_distance() const { return blend_; }
+  /// The zero-lag cue (its last weight, strains and consistency): nullptr unless
+  /// config().zero_lag_distances.
+  [[nodiscard]] const ZeroLagDistance* zero_lag_distance() const { return zero_lag_; }
   /// The null pairs behind the threshold: nullptr unless uses_null(config()).
   [[nodiscard]] const NullSimilarity* null_similarity() const { return null_; }
   /// The clustering threshold: NullSimilarity's once it is ready (auto_epsilon),
@@ -216,6 +226,7 @@ class BodySchemaEstimator {
   StressRefinement* stress_ = nullptr;
   NoiseMonitor* noise_ = nullptr;
   SimilarityDistance* blend_ = nullptr;
+  ZeroLagDistance* zero_lag_ = nullptr;
   std::span<float> r_scratch_{};
   EstimatorCounters counters_{};
   std::size_t pairs_ = 0;

@@ -88,9 +88,13 @@ struct EstimatorConfig {
   /// graph R-hat > epsilon) is not enough (Clustering; beyond the paper). The robust
   /// method sets it.
   bool two_link_merges = false;
+  /// Blend the distances with the signals' zero-lag correlation distance where that
+  /// makes them more like a map of dims dimensions (ZeroLagDistance; beyond the paper).
+  /// Needs Similarity::smoothed_curve. The robust method sets it.
+  bool zero_lag_distances = false;
   // (Fields ordered so the struct has as little padding as it can: it is copied into
   // every estimator, and the I-a microcontroller image counts its bytes. The last
-  // field's 3 bytes of tail padding are free for the next flag.)
+  // field's 2 bytes of tail padding are free for the next flags.)
 };
 
 /// The two methods the programs offer, as bundles of the choices above.
@@ -104,7 +108,8 @@ enum class Method : std::uint8_t {
 inline constexpr std::uint8_t kStressSteps = 10;
 
 /// Sets the fields a Method decides (similarity, tdoa, stress_iterations,
-/// exclude_noisy, similarity_distances, two_link_merges) and leaves the rest.
+/// exclude_noisy, similarity_distances, two_link_merges, zero_lag_distances) and leaves
+/// the rest.
 constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.similarity = m == Method::paper ? Similarity::paper_mean : Similarity::smoothed_curve;
   c.tdoa = m == Method::paper ? TdoaRule::paper_argmax : TdoaRule::confident;
@@ -112,6 +117,7 @@ constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.exclude_noisy = m != Method::paper;
   c.similarity_distances = m != Method::paper;
   c.two_link_merges = m != Method::paper;
+  c.zero_lag_distances = m != Method::paper;
 }
 
 /// Checks a configuration without touching memory. init() calls it first; it is
@@ -142,6 +148,9 @@ constexpr void apply_method(EstimatorConfig& c, Method m) {
     return Status::similarity_rate_invalid;
   }
   if (c.mds_iterations < 1) return Status::mds_iterations_zero;
+  if (c.zero_lag_distances && c.similarity != Similarity::smoothed_curve) {
+    return Status::zero_lag_needs_smoothed_curve;
+  }
   return Status::ok;
 }
 

@@ -70,6 +70,9 @@ class SmoothedCorrelation {
   [[nodiscard]] std::int16_t peak_lag(std::size_t i, std::size_t j) const {
     return peak_lag_[pair_index(i, j)];
   }
+  /// A(0) / B(0): the smoothed correlation at d = 0 (0 before the first evaluation;
+  /// ZeroLagDistance's cue).
+  [[nodiscard]] float zero_lag(std::size_t i, std::size_t j) const;
   /// The smoothed curve A(d) / B(d) of pair (i, j) into `out` (2T + 1 values; tools).
   void curve(std::size_t i, std::size_t j, std::span<float> out) const;
 

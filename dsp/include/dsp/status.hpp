@@ -25,6 +25,7 @@ enum class Status : std::uint8_t {
   tdoa_rule_invalid,     ///< tdoa is not a known TdoaRule
   arena_too_small,       ///< the caller's buffer is smaller than required_bytes()
   arena_misaligned,      ///< the caller's buffer is not aligned to kArenaAlignment
+  zero_lag_needs_smoothed_curve,  ///< zero_lag_distances reads the smoothed curves (similarity)
 };
 
 /// Short, stable, human-readable text for a status ("window (w) must be >= 2").

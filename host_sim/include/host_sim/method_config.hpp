@@ -26,6 +26,7 @@ namespace bodyschema::host_sim {
   if (m.stress_iterations >= 0) c.stress_iterations = static_cast<std::uint8_t>(m.stress_iterations);
   if (m.similarity_distances >= 0) c.similarity_distances = m.similarity_distances == 1;
   if (m.two_link_merges >= 0) c.two_link_merges = m.two_link_merges == 1;
+  if (m.zero_lag_distances >= 0) c.zero_lag_distances = m.zero_lag_distances == 1;
   return c;
 }
 

@@ -62,6 +62,10 @@ struct MethodParameters {
   /// [method] two_link_merges: 1: clusters merge only when two links join them (a bridge
   /// is not enough; dsp/clustering.hpp), 0 not; -1: the variant's own (robust 1, paper 0).
   int two_link_merges = -1;
+  /// [method] zero_lag_distances: 1 blends the distances with the zero-lag correlation
+  /// distance where that makes them more like a map (dsp/zero_lag_distance.hpp; needs
+  /// the robust similarity), 0 not; -1: the variant's own (robust 1, paper 0).
+  int zero_lag_distances = -1;
 };
 
 struct LightParameters {

@@ -1,0 +1,135 @@
+// ZeroLagDistance: a third distance cue, the signals' long-run correlation at zero lag,
+// taken only where it makes the distances more like a map (beyond the paper; issue 7,
+// fast start; EstimatorConfig::zero_lag_distances).
+//
+// Sensors close together on a body face almost the same way and sit almost in the same
+// light and shadow, so over time their signals rise and fall together; far apart, they
+// do not. The smoothed curves (SmoothedCorrelation) already hold that statistic for
+// every pair: S0_ij = A_ij(0) / B_ij(0), the time-smoothed correlation at d = 0. Its
+// correlation distance g_ij = sqrt(1 - S0_ij) is a distance between the standardised
+// signals, the cue of sensor-map learning (Pierce and Kuipers 1997; the "sensoritopic
+// maps" of Olsson, Nehaniv and Polani 2006). It needs no delay to be found in a window,
+// so it is sharp long before the mean TDOA is: on I-a's ring its map alone is twice as
+// good as F-hat's at 2,000 steps. It is not always a distance, though: where what a
+// sensor sees depends on where it faces more than on where it sits, or a shadow covers
+// a whole segment at once (upward-facing sensors on a long body, a head whose sensors
+// all move with the gait), its map is wrong in ways no weight can fix. So it enters
+// only when the data say it helps, by the model MDS itself assumes: distances of points
+// in k = dims dimensions. Each MDS round:
+//
+//   1. Calibrate: G_ij = max(0, alpha + beta g_ij), the least-squares fit of the round's
+//      distances f (F-hat after SimilarityDistance's blend) on g over the pairs of
+//      sensors in the map.
+//   2. For w = 0, 1/8, ..., 1: D(w) = (1 - w) f + w G, its double-centred matrix
+//      B(w) = -1/2 J D(w)^2 J, and rho(w) = 1 - sum_{top k} lambda^2 / ||B(w)||_F^2, the
+//      share of B's energy no k-dimensional map can hold (classical MDS's strain). The
+//      w with the least rho is chosen (the smaller on a tie).
+//   3. Consistency: the two cues must describe the same body. The classical maps of f
+//      and of G (w = 0 and w = 1) may differ by their noise, not more: the Procrustes
+//      error between them (rotation, reflection and scale; relative to f's map) must not
+//      exceed sqrt(rho(0) + rho(1)), the relative size of what neither map holds.
+//      Otherwise w = 0.
+//   4. Not while the body is larger than T spans (ConfidentDistance::larger_than_lags():
+//      f then holds lower bounds, and its strain measures the censoring, not the noise).
+//
+// The top-k eigenvalues come from subspace iteration (dims columns, Gram-Schmidt,
+// Rayleigh-Ritz with a Jacobi solve of the k x k matrix), warm-started for each w from
+// the previous round (kColdIterations the first time, kWarmIterations after). With
+// w = 0 the input passes through untouched, so on bodies where the cue fails (the
+// partial_pair bodies, the I-b head) the maps are bit for bit those without it.
+// Measured (docs/REPRODUCTION.md, 10 seeds): I-a (c) Procrustes 0.104 -> 0.062 at 2,000
+// steps (e_r mirror 0.131 -> 0.071), 0.063 -> 0.047 at 10,000.
+//
+// Memory: required_bytes(): 3 n^2 floats (the cue, B, the output) and (kWeightSteps + 4)
+// n kMaxDims floats (the warm bases, a product, the two maps). Cost per MDS round:
+// (kWeightSteps + 1) x (one B, kWarmIterations + 1 products of B with n x k); about
+// 0.1 ms at n = 64 on the host. Not for an interrupt.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "dsp/arena.hpp"
+#include "dsp/estimator_config.hpp"
+#include "dsp/smoothed_correlation.hpp"
+
+namespace bodyschema::dsp {
+
+class ZeroLagDistance {
+ public:
+  /// Candidate weights w = s / kWeightSteps, s = 0 .. kWeightSteps.
+  static constexpr std::size_t kWeightSteps = 8;
+  /// Subspace iterations from the fixed start vectors, and from the last round's basis.
+  static constexpr std::size_t kColdIterations = 30;
+  static constexpr std::size_t kWarmIterations = 3;
+
+  [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
+    return 3 * arena_bytes<float>(sensors * sensors) +                    // G, B, output
+           arena_bytes<float>((kWeightSteps + 1) * sensors * kMaxDims) +  // warm bases
+           3 * arena_bytes<float>(sensors * kMaxDims) +                   // B Q, two maps
+           arena_bytes<float>(sensors) +                                  // row means
+           arena_bytes<std::uint8_t>(sensors);                            // sensors in the map
+  }
+
+  bool init(std::size_t sensors, std::size_t dims, Arena& arena);
+
+  /// The matrix MDS should read: `distances` (n x n, symmetric) blended with the
+  /// calibrated zero-lag correlation distance of `curves` over the sensors in `included`
+  /// (bit k: sensor k), with the weight chosen as above. Returns `distances` itself when
+  /// the weight is 0: `larger_than_lags`; fewer than dims + 2 sensors in the map; a pair
+  /// of them without a distance (F-hat = 0, before every pair has evidence) or with a
+  /// NaN; a cue that does not grow with the distances (beta <= 0); no w below rho(0); or
+  /// the two maps inconsistent. Otherwise its blended copy (pairs with a sensor out of
+  /// the map keep their distance). Neither input is written.
+  std::span<const float> select(std::span<const float> distances, const SmoothedCorrelation& curves,
+                                std::uint64_t included, bool larger_than_lags);
+  /// The same with the zero-lag similarities given as a matrix (n x n, upper triangle
+  /// read; tests and tools).
+  std::span<const float> select(std::span<const float> distances, std::span<const float> zero_lag,
+                                std::uint64_t included, bool larger_than_lags);
+
+  /// The last select()'s weight w (0: the input passed through), the strain share rho
+  /// at w = 0, at w = 1 and of the matrix returned (0 when the round stopped before step 2),
+  /// and the consistency ratio e / sqrt(rho(0) + rho(1)) (0 when not reached; above 1:
+  /// the maps disagree and w was set to 0).
+  [[nodiscard]] float weight() const { return weight_; }
+  [[nodiscard]] float strain_distances() const { return strain_first_; }
+  [[nodiscard]] float strain_cue() const { return strain_last_; }
+  [[nodiscard]] float strain_chosen() const { return strain_chosen_; }
+  [[nodiscard]] float consistency() const { return consistency_; }
+
+  /// Procrustes error of map `b` against map `a` (m points of k <= kMaxDims
+  /// coordinates, row-major with row stride kMaxDims): the r.m.s. residual of the best
+  /// rotation, reflection and scale of b onto a, both about their centroids, over the
+  /// r.m.s. radius of a; 1 when either map is a single point. Public for the tests.
+  [[nodiscard]] static float procrustes(const float* a, const float* b, std::size_t m, std::size_t k);
+
+ private:
+  bool begin(std::span<const float> distances, std::uint64_t included, bool larger_than_lags);
+  std::span<const float> choose(std::span<const float> distances);
+  float strain(std::size_t s, float w, bool keep_map);
+  void build_b(float w);
+
+  std::span<float> cue_{};      // G_ij for the sensors in the map, n x n
+  std::span<float> b_{};        // B(w), m x m (compact: the sensors in the map)
+  std::span<float> out_{};      // the blended matrix, n x n
+  std::span<float> bases_{};    // per candidate: m x kMaxDims, row-major
+  std::span<float> product_{};  // B Q
+  std::span<float> map_first_{};  // classical map of w = 0 (m x kMaxDims)
+  std::span<float> map_last_{};   // and of w = 1
+  std::span<float> means_{};
+  std::span<std::uint8_t> index_{};  // compact index -> sensor
+  std::span<const float> distances_{};
+  std::size_t n_ = 0;
+  std::size_t dims_ = 0;
+  std::size_t m_ = 0;            // sensors in the map this round
+  std::size_t basis_rows_ = 0;   // m the bases were built for (0: none yet)
+  float weight_ = 0.0f;
+  float strain_first_ = 0.0f;
+  float strain_last_ = 0.0f;
+  float strain_chosen_ = 0.0f;
+  float consistency_ = 0.0f;
+};
+
+}  // namespace bodyschema::dsp
