@@ -288,15 +288,23 @@ bool ZeroLagDistance::begin(std::span<const float> distances, std::uint64_t incl
   return m >= dims_ + 2;
 }
 
+template <typename Visit>
+void ZeroLagDistance::each_pair(const Visit& visit) const {
+  for (std::size_t a = 0; a < m_; ++a) {
+    for (std::size_t b = a + 1; b < m_; ++b) visit(std::size_t{index_[a]}, std::size_t{index_[b]});
+  }
+}
+
+template <typename ZeroLag>
+void ZeroLagDistance::load_cue(const ZeroLag& zero_lag) {
+  each_pair([&](std::size_t i, std::size_t j) { cue_[i * n_ + j] = zero_lag(i, j); });
+}
+
 std::span<const float> ZeroLagDistance::select(std::span<const float> distances,
                                                const SmoothedCorrelation& curves,
                                                std::uint64_t included, bool larger_than_lags) {
   if (!begin(distances, included, larger_than_lags)) return distances;
-  for (std::size_t a = 0; a < m_; ++a) {
-    for (std::size_t b = a + 1; b < m_; ++b) {
-      cue_[std::size_t{index_[a]} * n_ + index_[b]] = curves.zero_lag(index_[a], index_[b]);
-    }
-  }
+  load_cue([&](std::size_t i, std::size_t j) { return curves.zero_lag(i, j); });
   return choose(distances);
 }
 
@@ -304,12 +312,7 @@ std::span<const float> ZeroLagDistance::select(std::span<const float> distances,
                                                std::span<const float> zero_lag,
                                                std::uint64_t included, bool larger_than_lags) {
   if (zero_lag.size() < n_ * n_ || !begin(distances, included, larger_than_lags)) return distances;
-  for (std::size_t a = 0; a < m_; ++a) {
-    for (std::size_t b = a + 1; b < m_; ++b) {
-      const std::size_t k = std::size_t{index_[a]} * n_ + index_[b];
-      cue_[k] = zero_lag[k];
-    }
-  }
+  load_cue([&](std::size_t i, std::size_t j) { return zero_lag[i * n_ + j]; });
   return choose(distances);
 }
 
@@ -320,48 +323,38 @@ std::span<const float> ZeroLagDistance::choose(std::span<const float> distances)
   // distances on it.
   float sum_f = 0.0f;
   float sum_g = 0.0f;
-  for (std::size_t a = 0; a < m; ++a) {
-    for (std::size_t b = a + 1; b < m; ++b) {
-      const std::size_t i = index_[a];
-      const std::size_t j = index_[b];
-      const float f = distances[i * n + j];
-      float s0 = cue_[i * n + j];
-      if (!(f > 0.0f) || !(f < 1e30f) || !(s0 == s0)) return distances;  // no evidence, NaN
-      s0 = s0 > 1.0f ? 1.0f : (s0 < -1.0f ? -1.0f : s0);
-      const float g = std::sqrt(1.0f - s0);
-      cue_[i * n + j] = g;
-      sum_f += f;
-      sum_g += g;
-    }
-  }
+  bool usable = true;
+  each_pair([&](std::size_t i, std::size_t j) {
+    const float f = distances[i * n + j];
+    float s0 = cue_[i * n + j];
+    if (!(f > 0.0f) || !(f < 1e30f) || !(s0 == s0)) usable = false;  // no evidence, NaN
+    s0 = s0 > 1.0f ? 1.0f : (s0 < -1.0f ? -1.0f : s0);
+    const float g = std::sqrt(1.0f - s0);
+    cue_[i * n + j] = g;
+    sum_f += f;
+    sum_g += g;
+  });
+  if (!usable) return distances;
   const float count = static_cast<float>(m * (m - 1) / 2);
   const float mean_f = sum_f / count;
   const float mean_g = sum_g / count;
   float fg = 0.0f;
   float gg = 0.0f;
-  for (std::size_t a = 0; a < m; ++a) {
-    for (std::size_t b = a + 1; b < m; ++b) {
-      const std::size_t i = index_[a];
-      const std::size_t j = index_[b];
-      const float dg = cue_[i * n + j] - mean_g;
-      fg += (distances[i * n + j] - mean_f) * dg;
-      gg += dg * dg;
-    }
-  }
+  each_pair([&](std::size_t i, std::size_t j) {
+    const float dg = cue_[i * n + j] - mean_g;
+    fg += (distances[i * n + j] - mean_f) * dg;
+    gg += dg * dg;
+  });
   if (!(gg > 0.0f)) return distances;
   const float beta = fg / gg;
   if (!(beta > 0.0f)) return distances;
   const float alpha = mean_f - beta * mean_g;
-  for (std::size_t a = 0; a < m; ++a) {
-    const std::size_t i = index_[a];
-    cue_[i * n + i] = 0.0f;
-    for (std::size_t b = a + 1; b < m; ++b) {
-      const std::size_t j = index_[b];
-      const float v = alpha + beta * cue_[i * n + j];
-      cue_[i * n + j] = v > 0.0f ? v : 0.0f;
-      cue_[j * n + i] = cue_[i * n + j];
-    }
-  }
+  for (std::size_t a = 0; a < m; ++a) cue_[std::size_t{index_[a]} * (n + 1)] = 0.0f;
+  each_pair([&](std::size_t i, std::size_t j) {
+    const float v = alpha + beta * cue_[i * n + j];
+    cue_[i * n + j] = v > 0.0f ? v : 0.0f;
+    cue_[j * n + i] = cue_[i * n + j];
+  });
   // Step 2: the strain share of every candidate weight.
   distances_ = distances;
   float best_rho = 2.0f;
@@ -393,15 +386,11 @@ std::span<const float> ZeroLagDistance::choose(std::span<const float> distances)
   strain_chosen_ = best_rho;
   for (std::size_t e = 0; e < n * n; ++e) out_[e] = distances[e];
   const float keep = 1.0f - w;
-  for (std::size_t a = 0; a < m; ++a) {
-    for (std::size_t b = a + 1; b < m; ++b) {
-      const std::size_t i = index_[a];
-      const std::size_t j = index_[b];
-      const float v = keep * distances[i * n + j] + w * cue_[i * n + j];
-      out_[i * n + j] = v;
-      out_[j * n + i] = v;
-    }
-  }
+  each_pair([&](std::size_t i, std::size_t j) {
+    const float v = keep * distances[i * n + j] + w * cue_[i * n + j];
+    out_[i * n + j] = v;
+    out_[j * n + i] = v;
+  });
   return out_;
 }
 

@@ -12,6 +12,7 @@
 
 #include "dsp/body_schema_estimator.hpp"
 #include "support/arena.hpp"
+#include "support/optional_module.hpp"
 #include "support/signals.hpp"
 
 namespace bodyschema::dsp {
@@ -246,28 +247,12 @@ TEST(SimilarityDistance, InitRejectsBadSizesAndTakesExactlyItsBytes) {
 }
 
 TEST(SimilarityDistance, TheEstimatorHoldsItOnlyWhenAskedAndPaysExactlyItsBytes) {
-  for (const std::uint16_t n : {3, 12, 64}) {
-    EstimatorConfig c;
-    c.sensor_count = n;
-    c.window = 40;
-    c.max_lag = 20;
-    apply_method(c, Method::robust);
-    EXPECT_TRUE(c.similarity_distances);
-    EstimatorConfig off = c;
-    off.similarity_distances = false;
-    EXPECT_EQ(BodySchemaEstimator::required_bytes(c) - BodySchemaEstimator::required_bytes(off),
-              arena_bytes<std::byte>(sizeof(SimilarityDistance)) + SimilarityDistance::required_bytes(n));
-    for (const EstimatorConfig& config : {c, off}) {
-      std::vector<std::byte> mem = test::storage_for(BodySchemaEstimator::required_bytes(config));
-      BodySchemaEstimator est;
-      ASSERT_EQ(est.init(config, test::aligned_arena(mem, BodySchemaEstimator::required_bytes(config))),
-                Status::ok);
-      EXPECT_EQ(est.similarity_distance() != nullptr, config.similarity_distances);
-    }
-  }
-  EstimatorConfig paper;
-  apply_method(paper, Method::paper);
-  EXPECT_FALSE(paper.similarity_distances);
+  test::expect_optional_module(
+      &EstimatorConfig::similarity_distances,
+      [](std::size_t n) {
+        return arena_bytes<std::byte>(sizeof(SimilarityDistance)) + SimilarityDistance::required_bytes(n);
+      },
+      [](const BodySchemaEstimator& est) { return est.similarity_distance() != nullptr; });
 }
 
 TEST(SimilarityDistance, TheEstimatorMapsTheBlendOfTheRoundsMatrices) {
@@ -278,15 +263,7 @@ TEST(SimilarityDistance, TheEstimatorMapsTheBlendOfTheRoundsMatrices) {
   // path completion) and a stress refinement, the estimator's published map must be,
   // bit for bit, the refinement of its classical map with blend(F-hat, R-hat) of the
   // round's last sample (phase K - 1, where B is built), and not with F-hat alone.
-  EstimatorConfig c;
-  c.sensor_count = 8;
-  c.window = 40;
-  c.max_lag = 20;
-  c.learning_rate = 0.01f;
-  c.similarity = Similarity::smoothed_curve;
-  c.auto_epsilon = false;
-  c.stress_iterations = 3;
-  c.similarity_distances = true;
+  const EstimatorConfig c = test::small_blend_config();
   const std::size_t n = c.sensor_count;
   std::vector<std::byte> mem = test::storage_for(BodySchemaEstimator::required_bytes(c));
   BodySchemaEstimator est;

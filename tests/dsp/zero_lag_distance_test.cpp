@@ -18,6 +18,7 @@
 #include "dsp/body_schema_estimator.hpp"
 #include "support/arena.hpp"
 #include "support/layouts.hpp"
+#include "support/optional_module.hpp"
 #include "support/signals.hpp"
 
 namespace bodyschema::dsp {
@@ -345,25 +346,12 @@ TEST(ZeroLagDistance, InitRejectsBadSizesAndTakesExactlyItsBytes) {
 }
 
 TEST(ZeroLagDistance, TheEstimatorNeedsTheSmoothedCurvesHoldsItOnlyWhenAskedAndPaysExactlyItsBytes) {
-  for (const std::uint16_t n : {3, 12, 64}) {
-    EstimatorConfig c;
-    c.sensor_count = n;
-    c.window = 40;
-    c.max_lag = 20;
-    apply_method(c, Method::robust);
-    EXPECT_TRUE(c.zero_lag_distances);
-    EstimatorConfig off = c;
-    off.zero_lag_distances = false;
-    EXPECT_EQ(BodySchemaEstimator::required_bytes(c) - BodySchemaEstimator::required_bytes(off),
-              arena_bytes<std::byte>(sizeof(ZeroLagDistance)) + ZeroLagDistance::required_bytes(n));
-    for (const EstimatorConfig& config : {c, off}) {
-      std::vector<std::byte> mem = test::storage_for(BodySchemaEstimator::required_bytes(config));
-      BodySchemaEstimator est;
-      ASSERT_EQ(est.init(config, test::aligned_arena(mem, BodySchemaEstimator::required_bytes(config))),
-                Status::ok);
-      EXPECT_EQ(est.zero_lag_distance() != nullptr, config.zero_lag_distances);
-    }
-  }
+  test::expect_optional_module(
+      &EstimatorConfig::zero_lag_distances,
+      [](std::size_t n) {
+        return arena_bytes<std::byte>(sizeof(ZeroLagDistance)) + ZeroLagDistance::required_bytes(n);
+      },
+      [](const BodySchemaEstimator& est) { return est.zero_lag_distance() != nullptr; });
   EstimatorConfig paper;
   apply_method(paper, Method::paper);
   EXPECT_FALSE(paper.zero_lag_distances);
@@ -378,20 +366,11 @@ TEST(ZeroLagDistance, TheEstimatorNeedsTheSmoothedCurvesHoldsItOnlyWhenAskedAndP
 }
 
 TEST(ZeroLagDistance, TheEstimatorChoosesAsAnOwnedOneFedTheRoundsMatrices) {
-  // A field whose signals decorrelate with distance along a line of sensors (two
-  // independent waves, delayed 2k samples and mixed in proportions that turn with k).
-  // The estimator's own ZeroLagDistance must choose, every round, exactly what an owned
-  // one fed the same matrices (the blended F-hat of the round's phase K - 1 and the
-  // curves' zero-lag values) chooses; and the blend must engage on some rounds.
-  EstimatorConfig c;
-  c.sensor_count = 8;
-  c.window = 40;
-  c.max_lag = 20;
-  c.learning_rate = 0.01f;
-  c.similarity = Similarity::smoothed_curve;
-  c.auto_epsilon = false;
-  c.stress_iterations = 3;
-  c.similarity_distances = true;
+  // Outward-facing sensors on a ring under a light whose bearing wanders (below). The
+  // estimator's own ZeroLagDistance must choose, every round, exactly what an owned one
+  // fed the same matrices (the blended F-hat of the round's phase K - 1 and the curves'
+  // zero-lag values) chooses; and the blend must engage on some rounds.
+  EstimatorConfig c = test::small_blend_config();
   c.zero_lag_distances = true;
   const std::size_t n = c.sensor_count;
   std::vector<std::byte> mem = test::storage_for(BodySchemaEstimator::required_bytes(c));

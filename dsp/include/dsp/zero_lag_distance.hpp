@@ -43,7 +43,7 @@
 // Memory: required_bytes(): 3 n^2 floats (the cue, B, the output) and (kWeightSteps + 4)
 // n kMaxDims floats (the warm bases, a product, the two maps). Cost per MDS round:
 // (kWeightSteps + 1) x (one B, kWarmIterations + 1 products of B with n x k); about
-// 0.1 ms at n = 64 on the host. Not for an interrupt.
+// 92 µs at n = 64 on the host (BM_ZeroLagSelect). Not for an interrupt.
 #pragma once
 
 #include <cstddef>
@@ -107,6 +107,10 @@ class ZeroLagDistance {
 
  private:
   bool begin(std::span<const float> distances, std::uint64_t included, bool larger_than_lags);
+  template <typename Visit>
+  void each_pair(const Visit& visit) const;  // (i, j), i < j, of the sensors in the map
+  template <typename ZeroLag>
+  void load_cue(const ZeroLag& zero_lag);  // S0 of each pair of sensors in the map, upper triangle
   std::span<const float> choose(std::span<const float> distances);
   float strain(std::size_t s, float w, bool keep_map);
   void build_b(float w);
