@@ -50,9 +50,11 @@ std::uint16_t plan_round(const EstimatorConfig& c) {
   }
   load[k - 1] += 18 * n * n;  // double centring
   if (c.similarity_distances) load[k - 1] += 100 * pairs;  // SimilarityDistance::blend (measured ~96)
-  if (c.zero_lag_distances) {  // ZeroLagDistance::select: 9 x (B, 4 products of B with n x dims)
+  if (c.zero_lag_distances) {  // ZeroLagDistance::select: 9 x (B, 4 products with n x (dims + 2))
     load[k - 1] += (ZeroLagDistance::kWeightSteps + 1) *
-                   (12 + 8 * (ZeroLagDistance::kWarmIterations + 1) * dims) * n * n;
+                   (12 + 8 * (ZeroLagDistance::kWarmIterations + 1) *
+                             (dims + ZeroLagDistance::kGuardColumns)) *
+                   n * n;
   }
   std::size_t vector_cost[kMaxDims] = {};
   for (std::size_t v = 0; v < dims; ++v) {
@@ -335,11 +337,15 @@ void BodySchemaEstimator::round_step(std::size_t phase) {
     // pairs of a body larger than T (whose similarity has faded too) become paths.
     std::span<const float> d = map_.distances();
     if (blend_ != nullptr) d = blend_->blend(d, map_.similarities(), mds_.included_mask());
-    // The zero-lag cue where it makes d more like a map; not while the last completion
-    // found the body larger than T (d then holds lower bounds).
+    // The zero-lag cue where it makes d more like a map; not while d may hold lower
+    // bounds (this round's censoring, before complete() acts on it).
     if (zero_lag_ != nullptr && smoothed_ != nullptr) {
-      d = zero_lag_->select(d, *smoothed_, mds_.included_mask(),
-                            confident_ != nullptr && confident_->larger_than_lags());
+      bool bounds_possible = false;
+      if (confident_ != nullptr) {
+        const ConfidentDistance::Censoring c = confident_->assess_censoring(mds_.included_mask());
+        bounds_possible = c.larger_than_lags || !c.decided;
+      }
+      d = zero_lag_->select(d, *smoothed_, mds_.included_mask(), bounds_possible);
     }
     if (confident_ != nullptr) d = confident_->complete(d, mds_.included_mask());
     mds_.begin_update(d);

@@ -214,10 +214,42 @@ float ConfidentDistance::edge_share(std::size_t i, std::size_t j) const {
   return edge_weight_[k] > 0.0f ? edge_[k] / edge_weight_[k] : 0.0f;
 }
 
+ConfidentDistance::Censoring ConfidentDistance::scan_censoring(std::uint64_t included,
+                                                              std::size_t& pairs,
+                                                              std::size_t& missing) {
+  const std::size_t n = n_;
+  const auto in_map = [included](std::size_t k) { return ((included >> k) & 1U) != 0; };
+  bool censored = false;
+  bool held = false;
+  bool decided = true;
+  const float min_weight = kCensoredEvidence * rate_;
+  for (std::size_t j = 1; j < n; ++j) {
+    if (!in_map(j)) continue;
+    for (std::size_t i = 0; i < j; ++i) {
+      if (!in_map(i)) continue;
+      const std::size_t k = pair_index(i, j);
+      ++pairs;
+      missing += weight_[k] > 0.0f ? 0U : 1U;
+      // edge / weight >= share without the division.
+      const bool weighty = edge_weight_[k] >= min_weight && edge_weight_[k] > 0.0f;
+      decided = decided && weighty;
+      censored = censored || (weighty && edge_[k] >= kCensoredShare * edge_weight_[k]);
+      held = held || (weighty && edge_[k] >= kCensoredRelease * edge_weight_[k]);
+    }
+  }
+  larger_than_lags_ = censored || (larger_than_lags_ && held);
+  return {larger_than_lags_, decided};
+}
+
+ConfidentDistance::Censoring ConfidentDistance::assess_censoring(std::uint64_t included) {
+  std::size_t pairs = 0;
+  std::size_t missing = 0;
+  return scan_censoring(included, pairs, missing);
+}
+
 std::span<const float> ConfidentDistance::complete(std::span<const float> distances,
                                                    std::uint64_t included) {
   const std::size_t n = n_;
-  const auto in_map = [included](std::size_t k) { return ((included >> k) & 1U) != 0; };
   // Two passes over the pairs: whether the body is larger than T spans, then what
   // each pair is worth. It is once some pair with the evidence of kCensoredEvidence
   // full-confidence evaluations is censored (edge share >= kCensoredShare), and stays
@@ -229,23 +261,7 @@ std::span<const float> ConfidentDistance::complete(std::span<const float> distan
   // is a lower bound, and only the pairs below that are steps of a path.
   std::size_t pairs = 0;
   std::size_t missing = 0;
-  bool censored = false;
-  bool held = false;
-  const float min_weight = kCensoredEvidence * rate_;
-  for (std::size_t j = 1; j < n; ++j) {
-    if (!in_map(j)) continue;
-    for (std::size_t i = 0; i < j; ++i) {
-      if (!in_map(i)) continue;
-      const std::size_t k = pair_index(i, j);
-      ++pairs;
-      missing += weight_[k] > 0.0f ? 0U : 1U;
-      // edge / weight >= share without the division.
-      const bool weighty = edge_weight_[k] >= min_weight && edge_weight_[k] > 0.0f;
-      censored = censored || (weighty && edge_[k] >= kCensoredShare * edge_weight_[k]);
-      held = held || (weighty && edge_[k] >= kCensoredRelease * edge_weight_[k]);
-    }
-  }
-  larger_than_lags_ = censored || (larger_than_lags_ && held);
+  (void)scan_censoring(included, pairs, missing);
   if (missing == pairs || (missing == 0 && !larger_than_lags_)) return distances;
   const float share = larger_than_lags_ ? kPathShare : 2.0f;  // 2: no pair is a bound
   for (std::size_t k = 0; k < pair_count(n); ++k) {

@@ -2,23 +2,32 @@
 
 #include <cmath>
 
+#include "dsp/similarity_distance.hpp"
+
 namespace bodyschema::dsp {
+
+static_assert(kMaxDims == 3, "the fixed-size initialisers below list three dimensions");
+static_assert(ZeroLagDistance::kBasisColumns <= 8, "Jacobi on the Ritz matrix is sized for a few columns");
 
 namespace {
 
-// Eigen-decomposition of a symmetric k x k matrix (k <= kMaxDims), cyclic Jacobi: `a`
-// (row-major, stride kMaxDims) ends diagonal, `v` holds the eigenvectors as columns.
-// Only square roots and the four operations: the same floats on every target.
-void jacobi(float (&a)[kMaxDims][kMaxDims], float (&v)[kMaxDims][kMaxDims], std::size_t k) {
-  for (std::size_t r = 0; r < kMaxDims; ++r) {
-    for (std::size_t c = 0; c < kMaxDims; ++c) v[r][c] = r == c ? 1.0f : 0.0f;
+// Eigen-decomposition of a symmetric k x k matrix (k <= N), cyclic Jacobi: `a` ends
+// diagonal, `v` holds the eigenvectors as columns. Only square roots and the four
+// operations: the same floats on every target.
+template <std::size_t N>
+void jacobi(float (&a)[N][N], float (&v)[N][N], std::size_t k) {
+  for (std::size_t r = 0; r < N; ++r) {
+    for (std::size_t c = 0; c < N; ++c) v[r][c] = r == c ? 1.0f : 0.0f;
   }
   for (int sweep = 0; sweep < 16; ++sweep) {
     float off = 0.0f;
+    float diagonal = 0.0f;
     for (std::size_t p = 0; p < k; ++p) {
+      diagonal += a[p][p] * a[p][p];
       for (std::size_t q = p + 1; q < k; ++q) off += a[p][q] * a[p][q];
     }
-    if (!(off > 0.0f)) return;  // diagonal (or NaN: nothing to gain)
+    // Diagonal to float precision (off-diagonal below 1e-7 of the norm), or NaN.
+    if (!(off > 1e-14f * diagonal)) return;
     for (std::size_t p = 0; p < k; ++p) {
       for (std::size_t q = p + 1; q < k; ++q) {
         if (a[p][q] == 0.0f) continue;
@@ -94,8 +103,8 @@ bool ZeroLagDistance::init(std::size_t sensors, std::size_t dims, Arena& arena) 
   cue_ = arena.take<float>(sensors * sensors);
   b_ = arena.take<float>(sensors * sensors);
   out_ = arena.take<float>(sensors * sensors);
-  bases_ = arena.take<float>((kWeightSteps + 1) * sensors * kMaxDims);
-  product_ = arena.take<float>(sensors * kMaxDims);
+  bases_ = arena.take<float>((kWeightSteps + 1) * sensors * kBasisColumns);
+  product_ = arena.take<float>(sensors * kBasisColumns);
   map_first_ = arena.take<float>(sensors * kMaxDims);
   map_last_ = arena.take<float>(sensors * kMaxDims);
   means_ = arena.take<float>(sensors);
@@ -104,28 +113,31 @@ bool ZeroLagDistance::init(std::size_t sensors, std::size_t dims, Arena& arena) 
   n_ = sensors;
   dims_ = dims;
   m_ = 0;
-  basis_rows_ = 0;
+  included_ = 0;
+  bases_valid_ = false;
   weight_ = 0.0f;
   strain_first_ = strain_last_ = strain_chosen_ = consistency_ = 0.0f;
   return true;
 }
 
 void ZeroLagDistance::build_b(float w) {
-  // B(w) = -1/2 J D(w)^2 J over the m sensors in the map, compact.
+  // B(w) = -1/2 J D(w)^2 J over the m sensors in the map, compact, from the upper
+  // triangles (index_ increases, so a < b is i < j).
   const std::size_t n = n_;
   const std::size_t m = m_;
   const float keep = 1.0f - w;
+  for (std::size_t a = 0; a < m; ++a) {
+    b_[a * m + a] = 0.0f;
+    for (std::size_t b = a + 1; b < m; ++b) {
+      const std::size_t k = std::size_t{index_[a]} * n + index_[b];
+      const float d = keep * distances_[k] + w * cue_[k];
+      b_[a * m + b] = b_[b * m + a] = d * d;
+    }
+  }
   float grand = 0.0f;
   for (std::size_t a = 0; a < m; ++a) {
-    const std::size_t i = index_[a];
     float row = 0.0f;
-    for (std::size_t b = 0; b < m; ++b) {
-      const std::size_t j = index_[b];
-      const float d = a == b ? 0.0f : keep * distances_[i * n + j] + w * cue_[i * n + j];
-      const float sq = d * d;
-      b_[a * m + b] = sq;
-      row += sq;
-    }
+    for (std::size_t b = 0; b < m; ++b) row += b_[a * m + b];
     means_[a] = row / static_cast<float>(m);
     grand += means_[a];
   }
@@ -138,25 +150,31 @@ void ZeroLagDistance::build_b(float w) {
 }
 
 float ZeroLagDistance::strain(std::size_t s, float w, bool keep_map) {
+  // Also leaves candidate s's Ritz vectors in its basis (the next round's start) and,
+  // for w = 0 and 1, the classical map in map_first_ / map_last_.
   const std::size_t m = m_;
   const std::size_t k = dims_;
+  // k + kGuardColumns columns: subspace iteration finds the eigenvalues largest in
+  // magnitude, and B of noisy distances is indefinite, so a negative eigenvalue larger
+  // than the k-th positive one can take a column; the guards leave room for two.
+  const std::size_t p = k + kGuardColumns;  // <= m: begin() asks for dims + 2 sensors
   build_b(w);
   float total = 0.0f;
   for (std::size_t e = 0; e < m * m; ++e) total += b_[e] * b_[e];
   // Bases and products are column-major (column c of m rows at c * n): B q is then a
   // sum of columns of B (B is symmetric), each y[r] summed over j in increasing order.
   const std::size_t stride = n_;
-  float* q = bases_.data() + s * n_ * kMaxDims;
+  float* q = bases_.data() + s * n_ * kBasisColumns;
   float* y = product_.data();
-  const bool cold = basis_rows_ != m;
+  const bool cold = !bases_valid_;
   if (cold) {
-    for (std::size_t c = 0; c < k; ++c) {
+    for (std::size_t c = 0; c < p; ++c) {
       for (std::size_t r = 0; r < m; ++r) q[c * stride + r] = start_value(r, c);
     }
-    orthonormalise(q, stride, m, k);
+    orthonormalise(q, stride, m, p);
   }
   const auto multiply = [&]() {  // y = B q
-    for (std::size_t c = 0; c < k; ++c) {
+    for (std::size_t c = 0; c < p; ++c) {
       float* yc = y + c * stride;
       const float* qc = q + c * stride;
       for (std::size_t r = 0; r < m; ++r) yc[r] = 0.0f;
@@ -170,47 +188,48 @@ float ZeroLagDistance::strain(std::size_t s, float w, bool keep_map) {
   const std::size_t iterations = cold ? kColdIterations : kWarmIterations;
   for (std::size_t it = 0; it < iterations; ++it) {
     multiply();
-    orthonormalise(y, stride, m, k);
-    for (std::size_t c = 0; c < k; ++c) {
+    orthonormalise(y, stride, m, p);
+    for (std::size_t c = 0; c < p; ++c) {
       for (std::size_t r = 0; r < m; ++r) q[c * stride + r] = y[c * stride + r];
     }
   }
   // Rayleigh-Ritz: T = q' B q, its eigenpairs; the Ritz vectors become the next basis.
   multiply();
-  float t[kMaxDims][kMaxDims] = {};
-  float v[kMaxDims][kMaxDims] = {};
-  for (std::size_t p = 0; p < k; ++p) {
-    for (std::size_t c = 0; c < k; ++c) {
+  float t[kBasisColumns][kBasisColumns] = {};
+  float v[kBasisColumns][kBasisColumns] = {};
+  for (std::size_t a = 0; a < p; ++a) {
+    for (std::size_t c = 0; c < p; ++c) {
       float dot = 0.0f;
-      for (std::size_t r = 0; r < m; ++r) dot += q[p * stride + r] * y[c * stride + r];
-      t[p][c] = dot;
+      for (std::size_t r = 0; r < m; ++r) dot += q[a * stride + r] * y[c * stride + r];
+      t[a][c] = dot;
     }
   }
-  for (std::size_t p = 0; p < k; ++p) {
-    for (std::size_t c = p + 1; c < k; ++c) t[p][c] = t[c][p] = 0.5f * (t[p][c] + t[c][p]);
+  for (std::size_t a = 0; a < p; ++a) {
+    for (std::size_t c = a + 1; c < p; ++c) t[a][c] = t[c][a] = 0.5f * (t[a][c] + t[c][a]);
   }
-  jacobi(t, v, k);
-  std::size_t order[kMaxDims] = {0, 1, 2};
-  for (std::size_t p = 0; p < k; ++p) {  // eigenvalues descending (stable)
-    for (std::size_t c = p + 1; c < k; ++c) {
-      if (t[order[c]][order[c]] > t[order[p]][order[p]]) {
-        const std::size_t x = order[p];
-        order[p] = order[c];
+  jacobi(t, v, p);
+  std::size_t order[kBasisColumns] = {};
+  for (std::size_t a = 0; a < p; ++a) order[a] = a;
+  for (std::size_t a = 0; a < p; ++a) {  // Ritz values descending (selection sort)
+    for (std::size_t c = a + 1; c < p; ++c) {
+      if (t[order[c]][order[c]] > t[order[a]][order[a]]) {
+        const std::size_t x = order[a];
+        order[a] = order[c];
         order[c] = x;
       }
     }
   }
-  float top = 0.0f;
   for (std::size_t r = 0; r < m; ++r) {
-    float u[kMaxDims] = {0.0f, 0.0f, 0.0f};
-    for (std::size_t c = 0; c < k; ++c) {
-      for (std::size_t p = 0; p < k; ++p) u[c] += q[p * stride + r] * v[p][order[c]];
+    float u[kBasisColumns] = {};
+    for (std::size_t c = 0; c < p; ++c) {
+      for (std::size_t a = 0; a < p; ++a) u[c] += q[a * stride + r] * v[a][order[c]];
     }
-    for (std::size_t c = 0; c < k; ++c) y[c * stride + r] = u[c];
+    for (std::size_t c = 0; c < p; ++c) y[c * stride + r] = u[c];
   }
-  for (std::size_t c = 0; c < k; ++c) {
+  for (std::size_t c = 0; c < p; ++c) {
     for (std::size_t r = 0; r < m; ++r) q[c * stride + r] = y[c * stride + r];
   }
+  float top = 0.0f;
   // The classical maps of w = 0 and 1, row-major with stride kMaxDims (procrustes()).
   float* map = keep_map ? (s == 0 ? map_first_.data() : map_last_.data()) : nullptr;
   for (std::size_t c = 0; c < k; ++c) {
@@ -275,16 +294,18 @@ float ZeroLagDistance::procrustes(const float* a, const float* b, std::size_t m,
 }
 
 bool ZeroLagDistance::begin(std::span<const float> distances, std::uint64_t included,
-                            bool larger_than_lags) {
+                            bool bounds_possible) {
   weight_ = 0.0f;
   strain_first_ = strain_last_ = strain_chosen_ = consistency_ = 0.0f;
   const std::size_t n = n_;
-  if (larger_than_lags || distances.size() < n * n) return false;
+  if (bounds_possible || distances.size() < n * n) return false;
   std::size_t m = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (((included >> i) & 1U) != 0U) index_[m++] = static_cast<std::uint8_t>(i);
   }
   m_ = m;
+  if (included_ != included) bases_valid_ = false;  // other sensors: their rows do not apply
+  included_ = included;
   return m >= dims_ + 2;
 }
 
@@ -302,16 +323,16 @@ void ZeroLagDistance::load_cue(const ZeroLag& zero_lag) {
 
 std::span<const float> ZeroLagDistance::select(std::span<const float> distances,
                                                const SmoothedCorrelation& curves,
-                                               std::uint64_t included, bool larger_than_lags) {
-  if (!begin(distances, included, larger_than_lags)) return distances;
+                                               std::uint64_t included, bool bounds_possible) {
+  if (!begin(distances, included, bounds_possible)) return distances;
   load_cue([&](std::size_t i, std::size_t j) { return curves.zero_lag(i, j); });
   return choose(distances);
 }
 
 std::span<const float> ZeroLagDistance::select(std::span<const float> distances,
                                                std::span<const float> zero_lag,
-                                               std::uint64_t included, bool larger_than_lags) {
-  if (zero_lag.size() < n_ * n_ || !begin(distances, included, larger_than_lags)) return distances;
+                                               std::uint64_t included, bool bounds_possible) {
+  if (zero_lag.size() < n_ * n_ || !begin(distances, included, bounds_possible)) return distances;
   load_cue([&](std::size_t i, std::size_t j) { return zero_lag[i * n_ + j]; });
   return choose(distances);
 }
@@ -326,10 +347,9 @@ std::span<const float> ZeroLagDistance::choose(std::span<const float> distances)
   bool usable = true;
   each_pair([&](std::size_t i, std::size_t j) {
     const float f = distances[i * n + j];
-    float s0 = cue_[i * n + j];
+    const float s0 = cue_[i * n + j];
     if (!(f > 0.0f) || !(f < 1e30f) || !(s0 == s0)) usable = false;  // no evidence, NaN
-    s0 = s0 > 1.0f ? 1.0f : (s0 < -1.0f ? -1.0f : s0);
-    const float g = std::sqrt(1.0f - s0);
+    const float g = SimilarityDistance::correlation_distance(s0);
     cue_[i * n + j] = g;
     sum_f += f;
     sum_g += g;
@@ -371,16 +391,21 @@ std::span<const float> ZeroLagDistance::choose(std::span<const float> distances)
       best = s;
     }
   }
-  basis_rows_ = m;
+  bases_valid_ = true;
   strain_first_ = rho_first;
   strain_last_ = rho_last;
   strain_chosen_ = rho_first;  // of what is returned: the input until a blend is taken
   if (best == 0) return distances;
-  // Step 3: the two cues' maps must agree within what neither holds.
+  // Step 3: the two cues' maps must agree within what neither holds. A heuristic bound,
+  // not a test at a chosen level: sqrt(rho) is a relative residual of B, the Procrustes
+  // error one of coordinates (B is quadratic in them: for small errors the first is
+  // about twice the second; half the bound was measured, docs/DESIGN.md). At
+  // rho(0) + rho(1) >= 1 it would pass any map (a Procrustes error never exceeds 1):
+  // the distances are then too far from any map to judge, and the cue stays out.
   const float error = procrustes(map_first_.data(), map_last_.data(), m, dims_);
   const float bound = std::sqrt(rho_first + rho_last);
   consistency_ = bound > 0.0f ? error / bound : (error > 0.0f ? 1e30f : 0.0f);
-  if (!(error <= bound)) return distances;
+  if (!(error <= bound) || !(bound < 1.0f)) return distances;
   const float w = static_cast<float>(best) / static_cast<float>(kWeightSteps);
   weight_ = w;
   strain_chosen_ = best_rho;

@@ -21,6 +21,7 @@
 #include "dsp/body_schema_estimator.hpp"
 #include "../../dsp/src/lag_kernels.hpp"
 #include "reference/batch_reference.hpp"
+#include "support/arena.hpp"
 #include "support/signals.hpp"
 
 namespace {
@@ -132,22 +133,13 @@ void BM_MdsUpdate(benchmark::State& state) {
 }
 
 // The robust method's stress refinement of each classical map (kStressSteps Guttman
-
-// An arena of `bytes` aligned to kArenaAlignment inside `mem` (bytes + 64 long).
-std::span<std::byte> aligned_in(std::vector<std::byte>& mem, std::size_t bytes) {
-  void* p = mem.data();
-  std::size_t space = mem.size();
-  std::align(bodyschema::dsp::kArenaAlignment, bytes, p, space);
-  return {static_cast<std::byte*>(p), space};
-}
-
 // steps; once per K samples, so a tenth of this per sample at K = 10).
 void BM_StressRefine(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const std::size_t dims = 3;
   const std::size_t bytes = bodyschema::dsp::StressRefinement::required_bytes(n);
-  std::vector<std::byte> mem(bytes + 64);
-  bodyschema::dsp::Arena arena(aligned_in(mem, bytes));
+  std::vector<std::byte> mem = bodyschema::test::storage_for(bytes);
+  bodyschema::dsp::Arena arena(bodyschema::test::aligned_arena(mem, bytes));
   bodyschema::dsp::StressRefinement refinement;
   refinement.init(n, dims, arena);
   std::vector<float> d(n * n), start(n * dims);
@@ -169,8 +161,8 @@ void BM_StressRefine(benchmark::State& state) {
 void BM_SimilarityBlend(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const std::size_t bytes = bodyschema::dsp::SimilarityDistance::required_bytes(n);
-  std::vector<std::byte> mem(bytes + 64);
-  bodyschema::dsp::Arena arena(aligned_in(mem, bytes));
+  std::vector<std::byte> mem = bodyschema::test::storage_for(bytes);
+  bodyschema::dsp::Arena arena(bodyschema::test::aligned_arena(mem, bytes));
   bodyschema::dsp::SimilarityDistance blend;
   blend.init(n, arena);
   std::vector<float> d(n * n), sim(n * n);
@@ -188,13 +180,13 @@ void BM_SimilarityBlend(benchmark::State& state) {
 }
 
 // The robust method's zero-lag cue before each MDS update (ZeroLagDistance::select:
-// nine candidate weights, once per K samples), warm as in the estimator: n sensors on a
+// five candidate weights, once per K samples), warm as in the estimator: n sensors on a
 // ring, noisy distances and a faithful cue, so the blend is taken.
 void BM_ZeroLagSelect(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const std::size_t bytes = bodyschema::dsp::ZeroLagDistance::required_bytes(n);
-  std::vector<std::byte> mem(bytes + 64);
-  bodyschema::dsp::Arena arena(aligned_in(mem, bytes));
+  std::vector<std::byte> mem = bodyschema::test::storage_for(bytes);
+  bodyschema::dsp::Arena arena(bodyschema::test::aligned_arena(mem, bytes));
   bodyschema::dsp::ZeroLagDistance zero_lag;
   zero_lag.init(n, 2, arena);
   std::vector<float> d(n * n), s0(n * n);

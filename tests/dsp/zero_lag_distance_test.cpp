@@ -227,6 +227,89 @@ TEST(ZeroLagDistance, TheChosenWeightHasTheLeastStrainOfTheCandidates) {
   EXPECT_GE(blended, 3);  // the checks above ran
 }
 
+TEST(ZeroLagDistance, StrainsMatchADenseSolverInTwoAndThreeDimensionsWhenBIsIndefinite) {
+  // Noisy distances make B indefinite, often with a negative eigenvalue larger in
+  // magnitude than the k-th positive one; the guard columns must still find the k
+  // largest. A cold start and then warm rounds on matrices that drift, as the
+  // estimator's do. Exact at 5 % noise (a strain share of 0.02, the scenarios' maps run
+  // at 0.01-0.3), close at 15 %, and an overestimate at 30 % (shares of 0.3-0.4), where
+  // a few iterations from the last round do not converge.
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int indefinite = 0;
+  int close_at_15 = 0, cases_at_15 = 0;
+  for (const std::size_t dims : {std::size_t{2}, std::size_t{3}}) {
+    for (const double noise : {0.05, 0.15, 0.3}) {
+      for (int trial = 0; trial < 20; ++trial) {
+        const std::size_t n = 8 + static_cast<std::size_t>(trial % 5) * 6;
+        std::vector<double> xyz(dims * n);
+        for (double& v : xyz) v = u(rng);
+        const std::vector<float> d = test::distances_of(xyz, n, dims);
+        Owned o(n, dims);
+        ASSERT_TRUE(o.ok);
+        for (int round = 0; round < 4; ++round) {
+          const std::vector<float> f =
+              noisy(d, n, noise, 1000 * static_cast<std::uint64_t>(trial) + static_cast<std::uint64_t>(round));
+          (void)o.z.select(f, exact_cue(d, n), kAll, false);
+          // Ritz values never exceed the eigenvalues they estimate (interlacing), so the
+          // strain is never below the dense one; how far above depends on the spectrum.
+          const double error = o.z.strain_distances() - dense_strain(f, n, dims);
+          EXPECT_GE(error, -1e-4) << "dims " << dims << " noise " << noise << " trial " << trial;
+          if (noise < 0.1) {
+            EXPECT_LE(error, 2e-3) << "dims " << dims << " trial " << trial << " round " << round;
+          } else if (noise < 0.2) {
+            EXPECT_LE(error, 2e-2) << "dims " << dims << " trial " << trial << " round " << round;
+            close_at_15 += error <= 2e-3 ? 1 : 0;
+            cases_at_15 += 1;
+          } else {
+            EXPECT_LE(error, 0.1) << "dims " << dims << " trial " << trial << " round " << round;
+          }
+          // Count the cases the unshifted iteration got wrong (a negative eigenvalue
+          // larger in magnitude than the k-th positive), to show they occur here.
+          Eigen::MatrixXd sq(n, n);
+          for (std::size_t i = 0; i < n; ++i)
+            for (std::size_t j = 0; j < n; ++j)
+              sq(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+                  static_cast<double>(f[i * n + j]) * f[i * n + j];
+          const auto ni = static_cast<Eigen::Index>(n);
+          const Eigen::MatrixXd jc = Eigen::MatrixXd::Identity(ni, ni) - Eigen::MatrixXd::Constant(ni, ni, 1.0 / static_cast<double>(n));
+          const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(-0.5 * jc * sq * jc).eigenvalues();
+          indefinite += -ev(0) > ev(ni - static_cast<Eigen::Index>(dims)) ? 1 : 0;
+        }
+      }
+    }
+  }
+  EXPECT_GT(indefinite, 20);
+  EXPECT_GE(close_at_15, cases_at_15 * 9 / 10);  // 156 of 160 when written
+}
+
+TEST(ZeroLagDistance, ADifferentSetOfSensorsInTheMapStartsCold) {
+  // Excluding sensor 0 and then sensor 11 keeps m = 11 but changes which sensor each
+  // basis row belongs to: the strains must stay those of a dense solver.
+  const std::size_t n = 12;
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> xy(2 * n);
+  for (double& v : xy) v = u(rng);
+  const std::vector<float> d = test::distances_of(xy, n, 2);
+  const std::vector<float> f = noisy(d, n, 0.1, 5);
+  Owned o(n, 2);
+  ASSERT_TRUE(o.ok);
+  for (int round = 0; round < 6; ++round) {
+    const std::size_t out = round % 2 == 0 ? 0 : 11;
+    const std::uint64_t mask = ((std::uint64_t{1} << n) - 1U) & ~(std::uint64_t{1} << out);
+    (void)o.z.select(f, exact_cue(d, n), mask, false);
+    std::vector<float> kept;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == out) continue;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j != out) kept.push_back(f[i * n + j]);
+      }
+    }
+    EXPECT_NEAR(o.z.strain_distances(), dense_strain(kept, n - 1, 2), 2e-3) << round;
+  }
+}
+
 TEST(ZeroLagDistance, ACueOfAnotherBodyIsRefusedByTheConsistencyTest) {
   // The cue describes a line while the distances describe a ring: a line's strain is
   // lower, but its map is not the ring's, so the weight stays 0.
@@ -235,6 +318,7 @@ TEST(ZeroLagDistance, ACueOfAnotherBodyIsRefusedByTheConsistencyTest) {
   std::vector<double> line(2 * n, 0.0);
   for (std::size_t i = 0; i < n; ++i) line[2 * i] = static_cast<double>(i);
   const std::vector<float> s0 = exact_cue(test::distances_of(line, n, 2), n);
+  int refused = 0;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
     const std::vector<float> f = noisy(d, n, 0.1, seed);
     Owned o(n, 2);
@@ -242,8 +326,9 @@ TEST(ZeroLagDistance, ACueOfAnotherBodyIsRefusedByTheConsistencyTest) {
     const std::span<const float> out = o.z.select(f, s0, kAll, false);
     EXPECT_EQ(out.data(), f.data()) << seed;
     EXPECT_EQ(o.z.weight(), 0.0f);
-    EXPECT_GT(o.z.consistency(), 1.0f) << seed;
+    refused += o.z.consistency() > 1.0f ? 1 : 0;  // a blend had less strain, and was refused
   }
+  EXPECT_GE(refused, 3);  // the others: no blend had less strain (w = 0 before step 3)
 }
 
 TEST(ZeroLagDistance, ExactDistancesAndTheCasesWithoutEvidencePassThroughUntouched) {
@@ -306,6 +391,29 @@ TEST(ZeroLagDistance, SensorsOutsideTheMapKeepTheirDistances) {
   std::size_t changed = 0;
   for (std::size_t k = 0; k < n * n; ++k) changed += out[k] != f[k] ? 1U : 0U;
   EXPECT_EQ(changed, (n - 1) * (n - 2));  // every pair of the other 11
+}
+
+TEST(ZeroLagDistance, WarmRoundsTrackDriftingDistancesAsColdOnesDo) {
+  // A random layout (distinct eigenvalues) whose noisy distances change every round: a
+  // warm object (3 iterations a round) reports the strains a cold one (30) does.
+  const std::size_t n = 16;
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> xy(2 * n);
+  for (double& v : xy) v = u(rng);
+  const std::vector<float> d = test::distances_of(xy, n, 2);
+  Owned warm(n, 2);
+  ASSERT_TRUE(warm.ok);
+  for (std::uint64_t round = 0; round < 20; ++round) {
+    const std::vector<float> f = noisy(d, n, 0.1, 300 + round);
+    const std::vector<float> s0 = exact_cue(noisy(d, n, 0.03, 400 + round), n);
+    Owned cold(n, 2);
+    ASSERT_TRUE(cold.ok);
+    (void)cold.z.select(f, s0, kAll, false);
+    (void)warm.z.select(f, s0, kAll, false);
+    EXPECT_NEAR(warm.z.strain_distances(), cold.z.strain_distances(), 2e-3) << round;
+    EXPECT_NEAR(warm.z.strain_cue(), cold.z.strain_cue(), 2e-3) << round;
+  }
 }
 
 TEST(ZeroLagDistance, WarmRoundsAgreeWithTheColdOneAndSixtyFourSensorsWork) {

@@ -93,7 +93,7 @@ TEST(PaperScenarios, IaObstacleAvoidanceThreeSeedsWithinPointFifteenBy8000Steps)
 // Fast start (beyond the paper; issue 7): by 2,000 steps I-a (c) reaches the accuracy
 // the paper reports at 8,000 (Fig. 6: e_r 0.1), on 10 seeds, with the zero-lag
 // correlation distance (ZeroLagDistance) and without it far from it on the same streams
-// (10 seeds when written: e_r mirror 0.073 against 0.131, Procrustes 0.062 against 0.104).
+// (10 seeds when written: e_r mirror 0.074 against 0.131, Procrustes 0.063 against 0.104).
 TEST(PaperScenarios, IaFastStartReachesThePapersEightThousandStepAccuracyBy2000Steps) {
   double mirror = 0.0, procrustes = 0.0, mirror_off = 0.0;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
@@ -249,6 +249,27 @@ TEST(PaperScenarios, PartialDataLongBodyPaperSaturatesRobustCompletes) {
   }
   EXPECT_GT(paper, 0.5);
   EXPECT_LE(robust, 0.35);  // it gives 0.262 (seeds 1-3); the paper 0.709
+}
+
+// The zero-lag cue stays out of a body larger than T (ConfidentDistance's censoring,
+// and before it can tell): on the T = 20 two-segment body the robust map is the same
+// with the cue and without it, at every 100-step row, on every seed (seeds 1-3).
+TEST(PaperScenarios, PartialDataZeroLagCueStaysOutOfABodyLargerThanT) {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    host_sim::Scenario s = host_sim::load_scenario("partial_pair");
+    s.steps = 8000;
+    const Outcome on = run(s, seed);
+    s.method.zero_lag_distances = 0;
+    const Outcome off = run(s, seed);
+    ASSERT_EQ(on.rows.size(), off.rows.size());
+    std::size_t compared = 0;
+    for (std::size_t r = 0; r < on.rows.size(); ++r) {
+      if (!on.rows[r].procrustes || !off.rows[r].procrustes) continue;
+      EXPECT_EQ(*on.rows[r].procrustes, *off.rows[r].procrustes) << "seed " << seed << " step " << on.rows[r].step;
+      ++compared;
+    }
+    EXPECT_GT(compared, 70U);
+  }
 }
 
 TEST(PaperScenarios, IbQuadrupedHeadIn3dWithinPointTwentyFiveBy10000Steps) {

@@ -167,6 +167,18 @@ class ConfidentDistance {
   /// never written.
   std::span<const float> complete(std::span<const float> distances, std::uint64_t included);
 
+  /// complete()'s first pass alone: whether the body is larger than T spans, over the
+  /// sensors in `included` (it updates larger_than_lags() as complete() would, and
+  /// doing it again with the same state changes nothing), and whether that is decided:
+  /// every pair of them has the evidence of kCensoredEvidence full-confidence
+  /// evaluations (before that a pair may still turn out censored). For a stage that
+  /// runs before complete() in the same round (ZeroLagDistance).
+  struct Censoring {
+    bool larger_than_lags = false;
+    bool decided = false;
+  };
+  Censoring assess_censoring(std::uint64_t included);
+
   /// Evaluations whose curve was ambiguous, and pair distances completed, so far.
   [[nodiscard]] std::uint64_t ambiguous_count() const { return ambiguous_; }
   [[nodiscard]] std::uint64_t completed_count() const { return completed_; }
@@ -176,6 +188,7 @@ class ConfidentDistance {
   [[nodiscard]] bool larger_than_lags() const { return larger_than_lags_; }
 
  private:
+  Censoring scan_censoring(std::uint64_t included, std::size_t& pairs, std::size_t& missing);
   [[nodiscard]] static std::size_t index(std::size_t i, std::size_t j) {
     return i < j ? pair_index(i, j) : pair_index(j, i);
   }

@@ -20,30 +20,36 @@
 //   1. Calibrate: G_ij = max(0, alpha + beta g_ij), the least-squares fit of the round's
 //      distances f (F-hat after SimilarityDistance's blend) on g over the pairs of
 //      sensors in the map.
-//   2. For w = 0, 1/8, ..., 1: D(w) = (1 - w) f + w G, its double-centred matrix
+//   2. For w = 0, 1/4, 1/2, 3/4, 1: D(w) = (1 - w) f + w G, its double-centred matrix
 //      B(w) = -1/2 J D(w)^2 J, and rho(w) = 1 - sum_{top k} lambda^2 / ||B(w)||_F^2, the
 //      share of B's energy no k-dimensional map can hold (classical MDS's strain). The
 //      w with the least rho is chosen (the smaller on a tie).
 //   3. Consistency: the two cues must describe the same body. The classical maps of f
 //      and of G (w = 0 and w = 1) may differ by their noise, not more: the Procrustes
-//      error between them (rotation, reflection and scale; relative to f's map) must not
-//      exceed sqrt(rho(0) + rho(1)), the relative size of what neither map holds.
-//      Otherwise w = 0.
-//   4. Not while the body is larger than T spans (ConfidentDistance::larger_than_lags():
-//      f then holds lower bounds, and its strain measures the censoring, not the noise).
+//      error between them (rotation, reflection and scale; relative to the r.m.s.
+//      radius of f's map) must not exceed sqrt(rho(0) + rho(1)), the relative size of
+//      what neither map holds, and that must be below 1 (otherwise any map would pass).
+//      A heuristic bound: sqrt(rho) is relative to B, which is quadratic in the
+//      coordinates. Otherwise w = 0.
+//   4. Not while f may hold lower bounds: the estimator passes `bounds_possible` while
+//      ConfidentDistance finds the body larger than T spans or cannot tell yet (some
+//      pair without kCensoredEvidence of evidence; ConfidentDistance::assess_censoring(),
+//      this round's). A censored f's strain measures the censoring, not the noise.
 //
-// The top-k eigenvalues come from subspace iteration (dims columns, Gram-Schmidt,
-// Rayleigh-Ritz with a Jacobi solve of the k x k matrix), warm-started for each w from
-// the previous round (kColdIterations the first time, kWarmIterations after). With
-// w = 0 the input passes through untouched, so on bodies where the cue fails (the
-// partial_pair bodies, the I-b head) the maps are bit for bit those without it.
-// Measured (docs/REPRODUCTION.md, 10 seeds): I-a (c) Procrustes 0.104 -> 0.062 at 2,000
-// steps (e_r mirror 0.131 -> 0.071), 0.063 -> 0.047 at 10,000.
+// The k largest eigenvalues come from subspace iteration on B + sigma I, sigma a
+// Gershgorin bound (so that a negative eigenvalue of larger magnitude cannot take a
+// column: B of noisy distances is indefinite), with dims columns, Gram-Schmidt and
+// Rayleigh-Ritz through a Jacobi solve of the k x k matrix, warm-started for each w from
+// the previous round (kColdIterations the first time and whenever the sensors in the
+// map change, kWarmIterations after). With w = 0 the input passes through untouched.
+// Measured (docs/REPRODUCTION.md, 10 seeds): see there.
 //
-// Memory: required_bytes(): 3 n^2 floats (the cue, B, the output) and (kWeightSteps + 4)
-// n kMaxDims floats (the warm bases, a product, the two maps). Cost per MDS round:
-// (kWeightSteps + 1) x (one B, kWarmIterations + 1 products of B with n x k); about
-// 92 µs at n = 64 on the host (BM_ZeroLagSelect). Not for an interrupt.
+// Memory: required_bytes(): 3 n^2 floats (the cue, B, the output), (kWeightSteps + 2)
+// n kBasisColumns floats (the warm bases, a product), 2 n kMaxDims (the two maps), n
+// floats (row means) and n bytes (the sensors in the map): 3,840 B at n = 12 with the
+// object, 58,912 B at n = 64. Cost per MDS round: (kWeightSteps + 1) x (one B,
+// kWarmIterations + 1 products of B with n x (dims + kGuardColumns)); see
+// BM_ZeroLagSelect (docs/BENCHMARKS.md). Not for an interrupt.
 #pragma once
 
 #include <cstddef>
@@ -59,35 +65,40 @@ namespace bodyschema::dsp {
 class ZeroLagDistance {
  public:
   /// Candidate weights w = s / kWeightSteps, s = 0 .. kWeightSteps.
-  static constexpr std::size_t kWeightSteps = 8;
+  static constexpr std::size_t kWeightSteps = 4;
   /// Subspace iterations from the fixed start vectors, and from the last round's basis.
   static constexpr std::size_t kColdIterations = 30;
   static constexpr std::size_t kWarmIterations = 3;
+  /// Columns iterated beyond dims (room for negative eigenvalues of larger magnitude).
+  static constexpr std::size_t kGuardColumns = 2;
+  static constexpr std::size_t kBasisColumns = kMaxDims + kGuardColumns;
 
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors) {
     return 3 * arena_bytes<float>(sensors * sensors) +                    // G, B, output
-           arena_bytes<float>((kWeightSteps + 1) * sensors * kMaxDims) +  // warm bases
-           3 * arena_bytes<float>(sensors * kMaxDims) +                   // B Q, two maps
+           arena_bytes<float>((kWeightSteps + 1) * sensors * kBasisColumns) +  // warm bases
+           arena_bytes<float>(sensors * kBasisColumns) +                       // B Q
+           2 * arena_bytes<float>(sensors * kMaxDims) +                        // two maps
            arena_bytes<float>(sensors) +                                  // row means
            arena_bytes<std::uint8_t>(sensors);                            // sensors in the map
   }
 
   bool init(std::size_t sensors, std::size_t dims, Arena& arena);
 
-  /// The matrix MDS should read: `distances` (n x n, symmetric) blended with the
-  /// calibrated zero-lag correlation distance of `curves` over the sensors in `included`
-  /// (bit k: sensor k), with the weight chosen as above. Returns `distances` itself when
-  /// the weight is 0: `larger_than_lags`; fewer than dims + 2 sensors in the map; a pair
+  /// The matrix MDS should read: `distances` (n x n, symmetric; the upper triangle is
+  /// read) blended with the calibrated zero-lag correlation distance of `curves` over
+  /// the sensors in `included` (bit k: sensor k), with the weight chosen as above.
+  /// Returns `distances` itself when the weight is 0: `bounds_possible`; fewer than
+  /// dims + 2 sensors in the map; a pair
   /// of them without a distance (F-hat = 0, before every pair has evidence) or with a
   /// NaN; a cue that does not grow with the distances (beta <= 0); no w below rho(0); or
   /// the two maps inconsistent. Otherwise its blended copy (pairs with a sensor out of
   /// the map keep their distance). Neither input is written.
   std::span<const float> select(std::span<const float> distances, const SmoothedCorrelation& curves,
-                                std::uint64_t included, bool larger_than_lags);
+                                std::uint64_t included, bool bounds_possible);
   /// The same with the zero-lag similarities given as a matrix (n x n, upper triangle
   /// read; tests and tools).
   std::span<const float> select(std::span<const float> distances, std::span<const float> zero_lag,
-                                std::uint64_t included, bool larger_than_lags);
+                                std::uint64_t included, bool bounds_possible);
 
   /// The last select()'s weight w (0: the input passed through), the strain share rho
   /// at w = 0, at w = 1 and of the matrix returned (0 when the round stopped before step 2),
@@ -106,7 +117,7 @@ class ZeroLagDistance {
   [[nodiscard]] static float procrustes(const float* a, const float* b, std::size_t m, std::size_t k);
 
  private:
-  bool begin(std::span<const float> distances, std::uint64_t included, bool larger_than_lags);
+  bool begin(std::span<const float> distances, std::uint64_t included, bool bounds_possible);
   template <typename Visit>
   void each_pair(const Visit& visit) const;  // (i, j), i < j, of the sensors in the map
   template <typename ZeroLag>
@@ -128,7 +139,8 @@ class ZeroLagDistance {
   std::size_t n_ = 0;
   std::size_t dims_ = 0;
   std::size_t m_ = 0;            // sensors in the map this round
-  std::size_t basis_rows_ = 0;   // m the bases were built for (0: none yet)
+  std::uint64_t included_ = 0;   // the sensors the bases were built for
+  bool bases_valid_ = false;     // false: the next round starts cold
   float weight_ = 0.0f;
   float strain_first_ = 0.0f;
   float strain_last_ = 0.0f;
