@@ -49,6 +49,15 @@ std::vector<double> ring(std::size_t n) {
   return xy;
 }
 
+// n points uniform in [-1, 1]^dims.
+std::vector<double> random_layout(std::size_t n, std::size_t dims, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> xyz(dims * n);
+  for (double& v : xyz) v = u(rng);
+  return xyz;
+}
+
 // Distances in F-hat's units (scale 30, offset 5) with multiplicative noise.
 std::vector<float> noisy(const std::vector<float>& d, std::size_t n, double noise, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -75,20 +84,24 @@ std::vector<float> exact_cue(const std::vector<float>& d, std::size_t n) {
   return s;
 }
 
-// The strain share rho of `d` in k dimensions, from a dense eigensolver.
-double dense_strain(const std::vector<float>& d, std::size_t n, std::size_t k) {
-  Eigen::MatrixXd sq(n, n);
+// The eigenvalues (ascending) of B = -1/2 J d^2 J, from a dense eigensolver.
+Eigen::VectorXd dense_spectrum(const std::vector<float>& d, std::size_t n) {
+  const auto ni = static_cast<Eigen::Index>(n);
+  Eigen::MatrixXd sq(ni, ni);
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
       sq(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
           static_cast<double>(d[i * n + j]) * d[i * n + j];
     }
   }
-  const Eigen::MatrixXd j = Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n)) -
-                            Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n),
-                                                      1.0 / static_cast<double>(n));
-  const Eigen::MatrixXd b = -0.5 * j * sq * j;
-  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(b).eigenvalues();
+  const Eigen::MatrixXd j =
+      Eigen::MatrixXd::Identity(ni, ni) - Eigen::MatrixXd::Constant(ni, ni, 1.0 / static_cast<double>(n));
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(-0.5 * j * sq * j).eigenvalues();
+}
+
+// The strain share rho of `d` in k dimensions, from a dense eigensolver.
+double dense_strain(const std::vector<float>& d, std::size_t n, std::size_t k) {
+  const Eigen::VectorXd ev = dense_spectrum(d, n);
   double top = 0.0;
   for (std::size_t r = 0; r < k; ++r) {
     const double l = std::max(0.0, ev(static_cast<Eigen::Index>(n - 1 - r)));
@@ -266,15 +279,8 @@ TEST(ZeroLagDistance, StrainsMatchADenseSolverInTwoAndThreeDimensionsWhenBIsInde
           }
           // Count the cases the unshifted iteration got wrong (a negative eigenvalue
           // larger in magnitude than the k-th positive), to show they occur here.
-          Eigen::MatrixXd sq(n, n);
-          for (std::size_t i = 0; i < n; ++i)
-            for (std::size_t j = 0; j < n; ++j)
-              sq(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
-                  static_cast<double>(f[i * n + j]) * f[i * n + j];
-          const auto ni = static_cast<Eigen::Index>(n);
-          const Eigen::MatrixXd jc = Eigen::MatrixXd::Identity(ni, ni) - Eigen::MatrixXd::Constant(ni, ni, 1.0 / static_cast<double>(n));
-          const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(-0.5 * jc * sq * jc).eigenvalues();
-          indefinite += -ev(0) > ev(ni - static_cast<Eigen::Index>(dims)) ? 1 : 0;
+          const Eigen::VectorXd ev = dense_spectrum(f, n);
+          indefinite += -ev(0) > ev(static_cast<Eigen::Index>(n - dims)) ? 1 : 0;
         }
       }
     }
@@ -287,11 +293,7 @@ TEST(ZeroLagDistance, ADifferentSetOfSensorsInTheMapStartsCold) {
   // Excluding sensor 0 and then sensor 11 keeps m = 11 but changes which sensor each
   // basis row belongs to: the strains must stay those of a dense solver.
   const std::size_t n = 12;
-  std::mt19937_64 rng(23);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<double> xy(2 * n);
-  for (double& v : xy) v = u(rng);
-  const std::vector<float> d = test::distances_of(xy, n, 2);
+  const std::vector<float> d = test::distances_of(random_layout(n, 2, 23), n, 2);
   const std::vector<float> f = noisy(d, n, 0.1, 5);
   Owned o(n, 2);
   ASSERT_TRUE(o.ok);
@@ -397,11 +399,7 @@ TEST(ZeroLagDistance, WarmRoundsTrackDriftingDistancesAsColdOnesDo) {
   // A random layout (distinct eigenvalues) whose noisy distances change every round: a
   // warm object (3 iterations a round) reports the strains a cold one (30) does.
   const std::size_t n = 16;
-  std::mt19937_64 rng(29);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<double> xy(2 * n);
-  for (double& v : xy) v = u(rng);
-  const std::vector<float> d = test::distances_of(xy, n, 2);
+  const std::vector<float> d = test::distances_of(random_layout(n, 2, 29), n, 2);
   Owned warm(n, 2);
   ASSERT_TRUE(warm.ok);
   for (std::uint64_t round = 0; round < 20; ++round) {
