@@ -39,8 +39,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/metrics.cpp)
   target_compile_options(bodyschema_metrics PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS})
 endif()
 
-# ZeroLagDistance reads the smoothed curves, which no microcontroller image holds
-# (docs/FIRMWARE.md): linked there with the estimator but never run, so built for size.
+# ZeroLagDistance reads the smoothed curves, which only the large mps2-an386 image can
+# hold (`--method robust`; the I-a, I-b and STM32F4 images cannot): on targets it is
+# built for size.
 if(CMAKE_CROSSCOMPILING)
   set_source_files_properties(src/zero_lag_distance.cpp PROPERTIES COMPILE_OPTIONS "-Os")
 endif()

@@ -222,7 +222,11 @@ ConfidentDistance::Censoring ConfidentDistance::scan_censoring(std::uint64_t inc
   bool censored = false;
   bool held = false;
   bool decided = true;
-  const float min_weight = kCensoredEvidence * rate_;
+  // The EMA of the weights stays below 1: above a rate of 0.025, kCensoredEvidence
+  // evaluations' worth is capped at half (else censoring and `decided` could never be
+  // reached).
+  const float evidence = kCensoredEvidence * rate_;
+  const float min_weight = evidence < 0.5f ? evidence : 0.5f;
   for (std::size_t j = 1; j < n; ++j) {
     if (!in_map(j)) continue;
     for (std::size_t i = 0; i < j; ++i) {

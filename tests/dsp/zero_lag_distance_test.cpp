@@ -301,6 +301,12 @@ TEST(ZeroLagDistance, ADifferentSetOfSensorsInTheMapStartsCold) {
     const std::size_t out = round % 2 == 0 ? 0 : 11;
     const std::uint64_t mask = ((std::uint64_t{1} << n) - 1U) & ~(std::uint64_t{1} << out);
     (void)o.z.select(f, exact_cue(d, n), mask, false);
+    // A cold start is deterministic: the object must report exactly what a new one does.
+    Owned fresh(n, 2);
+    ASSERT_TRUE(fresh.ok);
+    (void)fresh.z.select(f, exact_cue(d, n), mask, false);
+    EXPECT_EQ(o.z.strain_distances(), fresh.z.strain_distances()) << round;
+    EXPECT_EQ(o.z.strain_cue(), fresh.z.strain_cue()) << round;
     std::vector<float> kept;
     for (std::size_t i = 0; i < n; ++i) {
       if (i == out) continue;

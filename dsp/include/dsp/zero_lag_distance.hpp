@@ -36,12 +36,14 @@
 //      pair without kCensoredEvidence of evidence; ConfidentDistance::assess_censoring(),
 //      this round's). A censored f's strain measures the censoring, not the noise.
 //
-// The k largest eigenvalues come from subspace iteration on B + sigma I, sigma a
-// Gershgorin bound (so that a negative eigenvalue of larger magnitude cannot take a
-// column: B of noisy distances is indefinite), with dims columns, Gram-Schmidt and
-// Rayleigh-Ritz through a Jacobi solve of the k x k matrix, warm-started for each w from
-// the previous round (kColdIterations the first time and whenever the sensors in the
-// map change, kWarmIterations after). With w = 0 the input passes through untouched.
+// The k largest eigenvalues come from subspace iteration on dims + kGuardColumns
+// columns (the guards leave room for negative eigenvalues of larger magnitude than the
+// k-th positive one: B of noisy distances is indefinite), Gram-Schmidt and Rayleigh-Ritz
+// through a Jacobi solve of the small matrix, warm-started for each w from the previous
+// round (kColdIterations the first time and whenever the sensors in the map change,
+// kWarmIterations after). With w = 0 the input passes through untouched. Step 4 needs
+// the confident TDOAs (TdoaRule::confident): with the paper's rule there is no
+// censoring to consult, and the cue may engage on a body larger than T.
 // Measured (docs/REPRODUCTION.md, 10 seeds): see there.
 //
 // Memory: required_bytes(): 3 n^2 floats (the cue, B, the output), (kWeightSteps + 2)
