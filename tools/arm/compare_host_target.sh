@@ -6,9 +6,13 @@
 #
 #   tools/arm/compare_host_target.sh [--steps N] [--keep DIR] [--update-golden]
 #
-# Cases (each one QEMU run): I-a on the I-a image; I-b (w 80, T 200) on the I-b image;
-# 3-D MDS with K 5 and lambda 0.002 on the large image; I-a again on a copy of the
-# stream with gaps, missing samples and malformed rows punched in.
+# Cases (each one QEMU run), the paper method: I-a on the I-a image; I-b (w 80, T 200)
+# on the I-b image; 3-D MDS with K 5 and lambda 0.002 on the large image; I-a again on a
+# copy of the stream with gaps, missing samples and malformed rows punched in. The
+# robust method (the programs' default: confident TDOAs, smoothed-curve similarity with
+# null pairs, stress refinement, similarity and zero-lag blends, path completion), on
+# the large image since its smoothed curves do not fit the I-a and I-b arenas: I-a, the
+# 3-D K 5 case and the damaged I-a stream.
 # Configures and builds what is missing: build/host-release (target bodyschema) and
 # build/arm-cortex-m4f (the mps2-an386 images), or HOST_BUILD_DIR / ARM_BUILD_DIR.
 # --update-golden rewrites tests/target/data/ia_avoid_3000.{csv,schema.txt}, the
@@ -26,7 +30,7 @@ while [[ $# -gt 0 ]]; do
     --steps) steps="$2"; shift 2 ;;
     --keep) keep="$2"; shift 2 ;;
     --update-golden) update_golden=1; shift ;;
-    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "compare_host_target: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -98,21 +102,22 @@ if [[ $update_golden == 1 ]]; then
 fi
 
 failures=0
-compare() {  # name image stream [method options...]
-  local name="$1" image="$2" input="$3"
-  shift 3
+compare() {  # name image stream method [options...]
+  local name="$1" image="$2" input="$3" method="$4"
+  shift 4
   local host_txt="$work/$name.host.txt" target_txt="$work/$name.target.txt"
-  if ! "$host_bin" --no-progress replay "$input" --method paper --dump "$host_txt" "$@" >"$work/$name.host.log" 2>&1; then
+  cases=$((cases + 1))
+  if ! "$host_bin" --no-progress replay "$input" --method "$method" --dump "$host_txt" "$@" >"$work/$name.host.log" 2>&1; then
     echo "FAIL $name: the host replay failed:"; tail -5 "$work/$name.host.log"
     failures=$((failures + 1)); return
   fi
   if ! tools/arm/qemu-run.sh "$images/$image.elf" --icount --timeout 600 -- \
-      run --stream "$input" --method paper --dump "$target_txt" "$@" >"$work/$name.target.log" 2>&1; then
+      run --stream "$input" --method "$method" --dump "$target_txt" "$@" >"$work/$name.target.log" 2>&1; then
     echo "FAIL $name: the QEMU run failed:"; tail -5 "$work/$name.target.log"
     failures=$((failures + 1)); return
   fi
   if cmp -s "$host_txt" "$target_txt"; then
-    echo "PASS $name: host and $image bit-exact ($(grep -c '^pair ' "$host_txt") pairs," \
+    echo "PASS $name: host and $image bit-exact ($method, $(grep -c '^pair ' "$host_txt") pairs," \
          "$(sed -n 's/^counters //p' "$host_txt"))"
   else
     echo "FAIL $name: host and $image differ in $(diff "$host_txt" "$target_txt" | grep -c '^<') lines:"
@@ -121,14 +126,18 @@ compare() {  # name image stream [method options...]
   fi
 }
 
-compare ia bodyschema_fw_mps2_an386_ia "$stream"
-compare ib bodyschema_fw_mps2_an386_ib "$stream" --window 80 --max-lag 200
-compare 3d_k5 bodyschema_fw_mps2_an386 "$stream" --dims 3 --every 5 --learning-rate 0.002 --epsilon 0.05
-compare ia_damaged bodyschema_fw_mps2_an386_ia "$damaged"
+cases=0
+compare ia bodyschema_fw_mps2_an386_ia "$stream" paper
+compare ib bodyschema_fw_mps2_an386_ib "$stream" paper --window 80 --max-lag 200
+compare 3d_k5 bodyschema_fw_mps2_an386 "$stream" paper --dims 3 --every 5 --learning-rate 0.002 --epsilon 0.05
+compare ia_damaged bodyschema_fw_mps2_an386_ia "$damaged" paper
+compare ia_robust bodyschema_fw_mps2_an386 "$stream" robust
+compare 3d_k5_robust bodyschema_fw_mps2_an386 "$stream" robust --dims 3 --every 5 --learning-rate 0.002 --epsilon 0.05
+compare ia_damaged_robust bodyschema_fw_mps2_an386 "$damaged" robust
 
 if [[ $failures -eq 0 ]]; then
-  echo "compare_host_target: PASS (4 cases, $steps steps, host $(uname -m) vs Cortex-M4 under QEMU)"
+  echo "compare_host_target: PASS ($cases cases, $steps steps, host $(uname -m) vs Cortex-M4 under QEMU)"
 else
-  echo "compare_host_target: FAIL ($failures of 4 cases differ; outputs in ${keep:-a temporary directory, rerun with --keep DIR})"
+  echo "compare_host_target: FAIL ($failures of $cases cases differ; outputs in ${keep:-a temporary directory, rerun with --keep DIR})"
   exit 1
 fi
