@@ -1,12 +1,15 @@
 // ConfidentDistance (dsp/confident_distance.hpp): ambiguous peaks, sub-sample position,
-// confidence, the weighted distance and its completion through the graph (MDS-MAP).
+// confidence, the weighted distance, its censoring (a body larger than T) and its
+// completion through the graph (MDS-MAP).
 #include "dsp/confident_distance.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include "dsp/body_schema_estimator.hpp"
@@ -211,12 +214,27 @@ ConfidentTdoa at(float magnitude, float confidence) {
   return t;
 }
 
+// A reading of full confidence whose peak was (or was not) at d = +-T.
+ConfidentTdoa edge(float magnitude, bool at_edge) {
+  ConfidentTdoa t = at(magnitude, 1.0f);
+  t.at_edge = at_edge;
+  return t;
+}
+
 struct Distances {
   alignas(kArenaAlignment) std::array<std::byte, 4096> memory{};
   Arena arena{std::span<std::byte>(memory)};
   ConfidentDistance d;
   explicit Distances(std::size_t n, float rate) { EXPECT_TRUE(d.init(n, rate, arena)); }
 };
+
+// The n x n matrix of the pairs' D_ij, as the estimator hands it to complete().
+std::vector<float> distance_matrix(const ConfidentDistance& d, std::size_t n) {
+  std::vector<float> m(n * n, 0.0f);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) m[i * n + j] = i == j ? 0.0f : d.distance(i, j);
+  return m;
+}
 
 TEST(ConfidentDistance, WithFullConfidenceItIsEquationSevenRescaled) {
   // Eq. 7 from F(0) = 0 and the confident form differ by 1 - (1 - lambda)^k, the same
@@ -260,9 +278,7 @@ TEST(ConfidentDistance, PairsWithoutEvidenceAreCompletedByTheShortestPath) {
   c.d.fold(1, 2, at(4.0f, 1.0f));
   c.d.fold(2, 3, at(4.0f, 1.0f));
   c.d.fold(0, 3, at(9.0f, 1.0f));  // sensor 4 is linked to nobody
-  std::vector<float> m(25, 0.0f);
-  for (std::size_t i = 0; i < 5; ++i)
-    for (std::size_t j = 0; j < 5; ++j) m[i * 5 + j] = i == j ? 0.0f : c.d.distance(i, j);
+  const std::vector<float> m = distance_matrix(c.d, 5);
   const std::uint64_t all = 0x1F;
   const std::span<const float> done = c.d.complete(m, all);
   EXPECT_NE(done.data(), m.data());
@@ -301,11 +317,6 @@ TEST(ConfidentDistance, ACensoredPairTurnsEdgeHeavyPairsIntoLowerBounds) {
   // their weight at the edge; 0-3 saturated at T = 10, 80 % at the edge.
   const float rate = 0.01f;
   Distances c(4, rate);
-  const auto edge = [](float magnitude, bool at_edge) {
-    ConfidentTdoa t = at(magnitude, 1.0f);
-    t.at_edge = at_edge;
-    return t;
-  };
   for (int k = 0; k < 100; ++k) {
     c.d.fold(0, 1, edge(5.0f, false));
     c.d.fold(1, 2, edge(5.0f, false));
@@ -317,9 +328,7 @@ TEST(ConfidentDistance, ACensoredPairTurnsEdgeHeavyPairsIntoLowerBounds) {
   EXPECT_NEAR(c.d.edge_share(0, 3), 0.8f, 0.02f);
   EXPECT_NEAR(c.d.edge_share(2, 0), 0.2f, 0.02f);
   EXPECT_EQ(c.d.edge_share(0, 1), 0.0f);
-  std::vector<float> m(16, 0.0f);
-  for (std::size_t i = 0; i < 4; ++i)
-    for (std::size_t j = 0; j < 4; ++j) m[i * 4 + j] = i == j ? 0.0f : c.d.distance(i, j);
+  const std::vector<float> m = distance_matrix(c.d, 4);
   const std::span<const float> done = c.d.complete(m, 0xF);
   ASSERT_NE(done.data(), m.data());
   EXPECT_NEAR(done[0 * 4 + 3], 15.0f, 1e-4f);  // its path, longer than its 9.2
@@ -365,6 +374,207 @@ TEST(ConfidentDistance, ACensoredPairTurnsEdgeHeavyPairsIntoLowerBounds) {
   // A size complete() cannot mask is refused.
   Distances big(2, rate);
   EXPECT_FALSE(big.d.init(65, rate, big.arena));
+}
+
+// assess_censoring(): complete()'s first pass alone, which the zero-lag stage consults
+// before complete() runs in the same round.
+
+// Bit i * 8 + j: the pair i < j of sensors below 8.
+constexpr std::uint64_t pair_bit(std::size_t i, std::size_t j) {
+  return std::uint64_t{1} << (i * 8 + j);
+}
+constexpr std::uint64_t pairs_among(std::size_t sensors) {
+  std::uint64_t bits = 0;
+  for (std::size_t j = 1; j < sensors; ++j)
+    for (std::size_t i = 0; i < j; ++i) bits |= pair_bit(i, j);
+  return bits;
+}
+
+// Folds `rounds` full-confidence readings inside the lags (at 5) of every pair in `pairs`.
+void fold_inside(ConfidentDistance& d, std::size_t n, std::uint64_t pairs, int rounds) {
+  for (int k = 0; k < rounds; ++k)
+    for (std::size_t j = 1; j < n; ++j)
+      for (std::size_t i = 0; i < j; ++i)
+        if ((pairs & pair_bit(i, j)) != 0) d.fold(i, j, edge(5.0f, false));
+}
+
+TEST(ConfidentDistanceCensoring, APairWhosePeaksSitAtTheLagBoundMakesTheBodyLargerThanT) {
+  // Curves whose maximum is at d = +T or d = -T (the delay is beyond T), as
+  // confident_tdoa() reads them, against one with its peak inside.
+  std::vector<float> rising(kLags);
+  for (std::size_t l = 0; l < kLags; ++l)
+    rising[l] = 0.9f * static_cast<float>(l) / static_cast<float>(kLags - 1);
+  const std::vector<float> falling(rising.rbegin(), rising.rend());
+  const float full = full_confidence_prominence(60);
+  const ConfidentTdoa plus = confident_tdoa(rising, kT, static_cast<std::int16_t>(kT), 0.45f, full);
+  const ConfidentTdoa minus =
+      confident_tdoa(falling, kT, static_cast<std::int16_t>(-static_cast<int>(kT)), 0.45f, full);
+  const auto one = bumps({{{-9.0, 0.7, 3.0}}}, 0.1);
+  const ConfidentTdoa inside = confident_tdoa(one, kT, -9, 0.15f, full);
+  ASSERT_TRUE(plus.at_edge && minus.at_edge);
+  ASSERT_FALSE(inside.at_edge);
+  ASSERT_GT(plus.edge_weight, 0.0f);
+  ASSERT_GT(inside.edge_weight, 0.0f);
+
+  const float rate = 0.01f;
+  Distances c(4, rate);     // 0-3 at the bound on 4 evaluations of 5
+  Distances ring(4, rate);  // 0-3 at the bound on 1 of 5: under kCensoredShare
+  for (int k = 0; k < 300; ++k) {
+    for (const auto& [i, j] : {std::pair{0U, 1U}, {1U, 2U}, {2U, 3U}, {0U, 2U}, {1U, 3U}}) {
+      c.d.fold(i, j, inside);
+      ring.d.fold(i, j, inside);
+    }
+    c.d.fold(0, 3, k % 5 == 0 ? inside : (k % 2 == 0 ? plus : minus));
+    ring.d.fold(0, 3, k % 5 == 0 ? plus : inside);
+  }
+  ASSERT_GT(c.d.edge_share(0, 3), kCensoredShare);
+  ASSERT_LT(ring.d.edge_share(0, 3), kCensoredRelease);
+
+  EXPECT_FALSE(c.d.larger_than_lags());  // nothing assessed yet
+  const ConfidentDistance::Censoring s = c.d.assess_censoring(0xF);
+  EXPECT_TRUE(s.larger_than_lags);
+  EXPECT_TRUE(s.decided);
+  EXPECT_TRUE(c.d.larger_than_lags());  // set by the assessment, without complete()
+
+  const ConfidentDistance::Censoring r = ring.d.assess_censoring(0xF);
+  EXPECT_FALSE(r.larger_than_lags);
+  EXPECT_TRUE(r.decided);
+  EXPECT_FALSE(ring.d.larger_than_lags());
+
+  // The same censored pair with too little evidence yet: not censored, and undecided.
+  Distances early(4, rate);
+  fold_inside(early.d, 4, pairs_among(4) & ~pair_bit(0, 3), 100);
+  for (int k = 0; k < 3; ++k) early.d.fold(0, 3, plus);
+  ASSERT_GT(early.d.edge_share(0, 3), 0.99f);
+  const ConfidentDistance::Censoring e = early.d.assess_censoring(0xF);
+  EXPECT_FALSE(e.larger_than_lags);
+  EXPECT_FALSE(e.decided);
+}
+
+TEST(ConfidentDistanceCensoring, UndecidedUntilEveryPairInTheMapHasTheEdgeEvidence) {
+  // kCensoredEvidence evaluations' worth of weight is 20 lambda = 0.2 at lambda = 0.01;
+  // the weight 1 - 0.99^k of k full-confidence evaluations reaches it at the 23rd
+  // (1 - 0.99^22 = 0.198, 1 - 0.99^23 = 0.206).
+  const float rate = 0.01f;
+  Distances c(4, rate);
+  EXPECT_FALSE(c.d.assess_censoring(0xF).decided);  // no evidence at all
+  fold_inside(c.d, 4, pairs_among(4) & ~pair_bit(1, 3), 40);
+  EXPECT_FALSE(c.d.assess_censoring(0xF).decided);  // 1-3 never evaluated
+  // 1-3 read with confidence but no edge weight: a distance, not censoring evidence.
+  ConfidentTdoa no_edge = at(7.0f, 1.0f);
+  no_edge.edge_weight = 0.0f;
+  for (int k = 0; k < 100; ++k) c.d.fold(1, 3, no_edge);
+  ASSERT_GT(c.d.evidence(1, 3), 0.5f);
+  EXPECT_FALSE(c.d.assess_censoring(0xF).decided);
+  for (int k = 1; k <= 30; ++k) {
+    c.d.fold(1, 3, edge(7.0f, false));
+    const ConfidentDistance::Censoring s = c.d.assess_censoring(0xF);
+    EXPECT_EQ(s.decided, k >= 23) << k;
+    EXPECT_FALSE(s.larger_than_lags) << k;
+  }
+
+  // Above lambda = 0.025 the 20 evaluations' worth is capped at half the weight (else
+  // never reached): at lambda = 0.05, 1 - 0.95^13 = 0.487, 1 - 0.95^14 = 0.512.
+  Distances fast(2, 0.05f);
+  for (int k = 1; k <= 40; ++k) {
+    fast.d.fold(0, 1, edge(3.0f, false));
+    EXPECT_EQ(fast.d.assess_censoring(0x3).decided, k >= 14) << k;
+  }
+}
+
+TEST(ConfidentDistanceCensoring, PairsOutsideTheMapAreIgnored) {
+  // Sensors 0-3 measured inside the lags; sensor 4 (left out of the map, e.g. dead)
+  // first never evaluated, then with its pairs at the bound.
+  const float rate = 0.01f;
+  Distances c(5, rate);
+  fold_inside(c.d, 5, pairs_among(4), 100);
+  ConfidentDistance::Censoring s = c.d.assess_censoring(0x0F);
+  EXPECT_TRUE(s.decided);
+  EXPECT_FALSE(s.larger_than_lags);
+  EXPECT_FALSE(c.d.assess_censoring(0x1F).decided);  // in the map, 4's pairs have none
+  // Bits past sensor n - 1 name no sensor.
+  EXPECT_TRUE(c.d.assess_censoring(~std::uint64_t{0x10}).decided);
+
+  for (int k = 0; k < 100; ++k)
+    for (std::size_t i = 0; i < 4; ++i) c.d.fold(i, 4, edge(static_cast<float>(kT), true));
+  s = c.d.assess_censoring(0x0F);
+  EXPECT_TRUE(s.decided);
+  EXPECT_FALSE(s.larger_than_lags);
+  s = c.d.assess_censoring(0x1F);
+  EXPECT_TRUE(s.decided);
+  EXPECT_TRUE(s.larger_than_lags);
+  // Sensor 4 out again: none of the map's pairs holds the censoring.
+  EXPECT_FALSE(c.d.assess_censoring(0x0F).larger_than_lags);
+  // Sensors 0 and 1 alone, their pair measured: decided, not larger than T.
+  s = c.d.assess_censoring(0x03);
+  EXPECT_TRUE(s.decided);
+  EXPECT_FALSE(s.larger_than_lags);
+}
+
+TEST(ConfidentDistanceCensoring, AssessingIsIdempotentAndLeavesCompleteUnchanged) {
+  // Two objects fed the same readings through censoring (0-3 at the bound 80 % of the
+  // time), the hysteresis band (45 %) and release (0 %): one assesses twice before
+  // every complete(), the other only completes. Same answers, same matrices, counters.
+  const float rate = 0.01f;
+  Distances assessed(4, rate);
+  Distances plain(4, rate);
+  int seen_censored = 0;
+  int seen_held = 0;
+  int seen_released = 0;
+  int evaluation = 0;
+  for (int round = 0; round < 100; ++round) {
+    const int percent = round < 30 ? 80 : (round < 70 ? 45 : 0);
+    for (int k = 0; k < 10; ++k, ++evaluation) {
+      const bool at_bound = evaluation % 20 < percent / 5;
+      for (Distances* c : {&assessed, &plain}) {
+        fold_inside(c->d, 4, pairs_among(4) & ~pair_bit(0, 3), 1);
+        c->d.fold(0, 3, edge(at_bound ? 10.0f : 9.0f, at_bound));
+      }
+    }
+    const std::vector<float> m = distance_matrix(plain.d, 4);
+    ASSERT_EQ(distance_matrix(assessed.d, 4), m);
+    const ConfidentDistance::Censoring first = assessed.d.assess_censoring(0xF);
+    const ConfidentDistance::Censoring second = assessed.d.assess_censoring(0xF);
+    EXPECT_EQ(first.larger_than_lags, second.larger_than_lags) << round;
+    EXPECT_EQ(first.decided, second.decided) << round;
+    const std::span<const float> a = assessed.d.complete(m, 0xF);
+    const std::span<const float> b = plain.d.complete(m, 0xF);
+    EXPECT_EQ(a.data() == m.data(), b.data() == m.data()) << round;
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << round;
+    EXPECT_EQ(assessed.d.larger_than_lags(), plain.d.larger_than_lags()) << round;
+    EXPECT_EQ(first.larger_than_lags, plain.d.larger_than_lags()) << round;  // foretold
+    EXPECT_EQ(assessed.d.raised_count(), plain.d.raised_count()) << round;
+    EXPECT_EQ(assessed.d.completed_count(), plain.d.completed_count()) << round;
+    // complete() found what the assessment did: assessing after it changes nothing.
+    EXPECT_EQ(assessed.d.assess_censoring(0xF).larger_than_lags, first.larger_than_lags) << round;
+    const float share = plain.d.edge_share(0, 3);
+    seen_censored += share >= kCensoredShare && first.larger_than_lags ? 1 : 0;
+    seen_held += share < kCensoredShare && first.larger_than_lags ? 1 : 0;
+    seen_released += round >= 70 && !first.larger_than_lags ? 1 : 0;
+  }
+  // Every state was passed through (else the comparison proves little).
+  EXPECT_GT(seen_censored, 5);
+  EXPECT_GT(seen_held, 5);
+  EXPECT_GT(seen_released, 5);
+  EXPECT_GT(plain.d.raised_count(), 0U);
+
+  // A pair in the hysteresis band that was never censored, while another has no
+  // evidence yet: however often assessed, not larger than T, and complete() agrees.
+  Distances band(4, rate);
+  fold_inside(band.d, 4, pairs_among(4) & ~(pair_bit(0, 3) | pair_bit(1, 3)), 100);
+  for (int k = 0; k < 200; ++k) band.d.fold(0, 3, edge(9.0f, k % 20 < 9));
+  ASSERT_GT(band.d.edge_share(0, 3), kCensoredRelease);
+  ASSERT_LT(band.d.edge_share(0, 3), kCensoredShare);
+  for (int k = 0; k < 3; ++k) {
+    const ConfidentDistance::Censoring s = band.d.assess_censoring(0xF);
+    EXPECT_FALSE(s.larger_than_lags) << k;
+    EXPECT_FALSE(s.decided) << k;
+  }
+  const std::vector<float> m = distance_matrix(band.d, 4);
+  EXPECT_NE(band.d.complete(m, 0xF).data(), m.data());  // 1-3 from its path
+  EXPECT_FALSE(band.d.larger_than_lags());
+  EXPECT_EQ(band.d.completed_count(), 1U);
+  EXPECT_EQ(band.d.raised_count(), 0U);
 }
 
 // The estimator with TdoaRule::confident: known delays give D_ij = |delay_i - delay_j|
