@@ -7,7 +7,8 @@ constexpr std::uint8_t kNone = 0xFF;
 }
 
 bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capacity,
-                      bool two_link_merges, std::uint16_t bridge_persistence) {
+                      bool two_link_merges, std::uint16_t bridge_persistence,
+                      bool split_hysteresis) {
   parent_ = arena.take<std::uint8_t>(sensors);
   labels_ = arena.take<std::uint8_t>(sensors);
   root_label_ = arena.take<std::uint8_t>(sensors);
@@ -23,6 +24,8 @@ bool Clustering::init(std::size_t sensors, Arena& arena, std::size_t event_capac
   if (two_link_merges) {
     link_words_ = arena.take<std::uint64_t>(2 * sensors);
     link_bytes_ = arena.take<std::uint8_t>(7 * sensors);
+  }
+  if (two_link_merges || split_hysteresis) {
     link_age_ = arena.take<std::uint16_t>(sensors * (sensors - 1) / 2);
     for (std::uint16_t& age : link_age_) age = 0;
   }
@@ -68,7 +71,17 @@ std::uint8_t Clustering::find(std::uint8_t x) {
   return x;
 }
 
-void Clustering::build_links(std::span<const float> similarity, float epsilon) {
+bool Clustering::link(float s, std::size_t i, std::size_t j, float epsilon, float keep) {
+  if (link_age_.empty()) {
+    return s > epsilon;
+  }
+  std::uint16_t& age = link_age_[j * (j - 1) / 2 + i];
+  const bool on = s > epsilon || (age >= bridge_persistence_ && s > keep);
+  age = !on ? std::uint16_t{0} : age == 0xFFFF ? age : static_cast<std::uint16_t>(age + 1U);
+  return on;
+}
+
+void Clustering::build_links(std::span<const float> similarity, float epsilon, float keep) {
   const std::size_t n = n_;
   std::uint64_t* const adjacency = link_words_.data();
   std::uint64_t* const unvisited = adjacency + n;    // DFS: neighbours not yet looked at
@@ -86,13 +99,9 @@ void Clustering::build_links(std::span<const float> similarity, float epsilon) {
   }
   for (std::size_t j = 1; j < n; ++j) {
     for (std::size_t i = 0; i < j; ++i) {
-      std::uint16_t& age = link_age_[j * (j - 1) / 2 + i];
-      if (similarity[i * n + j] > epsilon) {
+      if (link(similarity[i * n + j], i, j, epsilon, keep)) {
         adjacency[i] |= std::uint64_t{1} << j;
         adjacency[j] |= std::uint64_t{1} << i;
-        age = age == 0xFFFF ? age : static_cast<std::uint16_t>(age + 1U);
-      } else {
-        age = 0;
       }
     }
   }
@@ -170,8 +179,9 @@ void Clustering::build_links(std::span<const float> similarity, float epsilon) {
   }
 }
 
-std::size_t Clustering::update(std::span<const float> similarity, float epsilon,
+std::size_t Clustering::update(std::span<const float> similarity, float epsilon, float keep,
                                std::uint64_t sample) {
+  keep = keep < epsilon ? keep : epsilon;
   for (std::size_t i = 0; i < n_; ++i) {
     parent_[i] = static_cast<std::uint8_t>(i);
     root_label_[i] = kNone;
@@ -189,14 +199,20 @@ std::size_t Clustering::update(std::span<const float> similarity, float epsilon,
       }
     }
   };
-  if (link_words_.empty()) {
+  if (link_age_.empty()) {  // the plain rule (the paper method): no ages to keep
     for (std::size_t j = 1; j < n_; ++j) {
       for (std::size_t i = 0; i < j; ++i) {
         if (similarity[i * n_ + j] > epsilon) join(i, j);
       }
     }
+  } else if (link_words_.empty()) {  // split hysteresis alone
+    for (std::size_t j = 1; j < n_; ++j) {
+      for (std::size_t i = 0; i < j; ++i) {
+        if (link(similarity[i * n_ + j], i, j, epsilon, keep)) join(i, j);
+      }
+    }
   } else {
-    build_links(similarity, epsilon);
+    build_links(similarity, epsilon, keep);
     for (std::size_t j = 1; j < n_; ++j) {
       for (std::size_t i = 0; i < j; ++i) {
         if (((link_words_[i] >> j) & 1U) != 0U) join(i, j);

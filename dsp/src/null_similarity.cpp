@@ -121,7 +121,8 @@ void NullSimilarity::fold(float s) {
 void NullSimilarity::update_threshold() {
   const float mean = s_sum_ / weight_;
   const float var = s_sq_sum_ / weight_ - mean * mean;
-  const float t = mean + quantile_ * std::sqrt(var > 0.0f ? var : 0.0f);
+  spread_ = std::sqrt(var > 0.0f ? var : 0.0f);
+  const float t = mean + quantile_ * spread_;
   threshold_ = t < 1.0f ? t : 1.0f;
 }
 

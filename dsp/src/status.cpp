@@ -27,6 +27,8 @@ const char* to_string(Status status) {
     case Status::arena_misaligned: return "arena is not aligned to kArenaAlignment (32 bytes)";
     case Status::zero_lag_needs_smoothed_curve:
       return "zero_lag_distances needs similarity = smoothed_curve (it reads the smoothed curves)";
+    case Status::split_margin_invalid:
+      return "split_margin (the clustering's split hysteresis, in null standard deviations) must be in [0, 4]";
   }
   return "unknown status";
 }

@@ -158,7 +158,7 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
   c.event_capacity = 0;  // counted, not kept: the images' RAM
   // --method first, wherever it is, so that the options it decides (--tdoa,
   // --stress-iterations, --exclude-noisy, --similarity-distances, --two-link-merges,
-  // --zero-lag-distances) override it
+  // --zero-lag-distances, --split-margin) override it
   // in any order, as on the host.
   for (std::size_t m = k; m + 1 < count; m += 2) {
     if (std::string_view(tokens[m]) != "--method") continue;
@@ -223,6 +223,13 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       std::uint8_t on = 0;
       ok = parse_integer(value, on) && on <= 1;
       c.zero_lag_distances = on == 1;
+    } else if (option == "--split-margin") {
+      if (!parse_exact_float(value, c.split_margin) ||
+          !(c.split_margin >= 0.0f && c.split_margin <= 4.0f)) {
+        return err.fail("--split-margin '", value,
+                        "': give a number in [0, 4] of at most 7 significant digits "
+                        "(e.g. 0.5), or the IEEE bits (e.g. 0x3f000000)");
+      }
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

@@ -26,10 +26,13 @@
 //     --zero-lag-distances 0|1  blend in the zero-lag correlation distance where it makes
 //                           the distances more like a map (default 0; robust 1; needs the
 //                           smoothed curves of --method robust)
+//     --split-margin M      split hysteresis of the clustering in null standard
+//                           deviations, in [0, 4] (default 0; robust 0.5; acts with the
+//                           null threshold of --method robust)
 //                           (--method is applied first, so these override it in any order)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //
-// Floats (L, E) are decimals of at most 7 significant digits with an exponent within
+// Floats (L, E, M) are decimals of at most 7 significant digits with an exponent within
 // 10 (e.g. 0.001, 2.5e-4), converted exactly as the host's parser does (one correctly
 // rounded division), or IEEE bit patterns such as 0x3a83126f; anything else is refused
 // rather than rounded differently from the host. Arguments are separated by spaces (no

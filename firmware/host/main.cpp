@@ -65,6 +65,7 @@ struct MethodOverrides {
   std::optional<int> similarity_distances;
   std::optional<int> two_link_merges;
   std::optional<int> zero_lag_distances;
+  std::optional<float> split_margin;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--method", method,
@@ -93,6 +94,11 @@ struct MethodOverrides {
                    "that makes them more like a map (least strain), if the two maps agree; "
                    "needs the robust similarity (robust 1, paper 0)")
         ->check(CLI::IsMember({0, 1}));
+    cmd.add_option("--split-margin", split_margin,
+                   "split hysteresis of the clustering, in standard deviations of the null "
+                   "pool: a link inside a cluster is cut only below epsilon - margin sd "
+                   "(robust 0.5, paper 0)")
+        ->check(CLI::Range(0.0f, 4.0f));
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
     cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
@@ -114,6 +120,7 @@ struct MethodOverrides {
     if (similarity_distances) c.similarity_distances = *similarity_distances == 1;
     if (two_link_merges) c.two_link_merges = *two_link_merges == 1;
     if (zero_lag_distances) c.zero_lag_distances = *zero_lag_distances == 1;
+    if (split_margin) c.split_margin = *split_margin;
   }
 };
 

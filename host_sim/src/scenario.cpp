@@ -298,9 +298,11 @@ void read_method(TableReader method, MethodParameters& m) {
   m.two_link_merges = static_cast<int>(method.integer("two_link_merges", 0, 1, m.two_link_merges));
   m.zero_lag_distances =
       static_cast<int>(method.integer("zero_lag_distances", 0, 1, m.zero_lag_distances));
+  m.split_margin = method.number("split_margin", Range{0.0, 4.0}, m.split_margin);
   method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
                            "variant", "similarity_rate", "tdoa", "stress_iterations",
-                           "similarity_distances", "two_link_merges", "zero_lag_distances"}));
+                           "similarity_distances", "two_link_merges", "zero_lag_distances",
+                           "split_margin"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

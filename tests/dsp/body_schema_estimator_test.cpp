@@ -86,6 +86,9 @@ TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
       {[](EstimatorConfig& c) { c.tdoa = static_cast<TdoaRule>(7); }, Status::tdoa_rule_invalid},
       {[](EstimatorConfig& c) { c.similarity_rate = 0.0f; }, Status::similarity_rate_invalid},
       {[](EstimatorConfig& c) { c.similarity_rate = 1.5f; }, Status::similarity_rate_invalid},
+      {[](EstimatorConfig& c) { c.split_margin = -0.1f; }, Status::split_margin_invalid},
+      {[](EstimatorConfig& c) { c.split_margin = 4.5f; }, Status::split_margin_invalid},
+      {[](EstimatorConfig& c) { c.split_margin = NAN; }, Status::split_margin_invalid},
   };
   std::set<std::string> messages;
   for (const auto& b : bad) {
@@ -98,7 +101,7 @@ TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
     EXPECT_FALSE(est.initialised());
     messages.insert(to_string(b.want));
   }
-  EXPECT_EQ(messages.size(), 15U) << "each status needs its own message";
+  EXPECT_EQ(messages.size(), 16U) << "each status needs its own message";
   // The largest 12-bit window that still fits the exact sums.
   EstimatorConfig edge;
   edge.window = 511;
@@ -274,6 +277,58 @@ TEST(BodySchemaEstimator, TwoIndependentGroupsGiveTwoClustersOneGroupGivesOne) {
       EXPECT_NE(est.labels()[0], est.labels()[4]);
     }
   }
+}
+
+// Split hysteresis: the robust method sets kSplitMargin; once the null threshold is
+// ready, a link inside a cluster is kept down to epsilon - split_margin sd of the pool.
+TEST(BodySchemaEstimator, SplitMarginLowersTheKeepThresholdBySdsOfTheNullPool) {
+  EstimatorConfig robust;
+  apply_method(robust, Method::robust);
+  EXPECT_EQ(robust.split_margin, kSplitMargin);
+  EstimatorConfig paper;
+  apply_method(paper, Method::paper);
+  EXPECT_EQ(paper.split_margin, 0.0f);
+  EXPECT_NE(std::string(to_string(Status::split_margin_invalid)).find("split_margin"), std::string::npos);
+
+  // The same stream with margins 0, 0.5 and 1: epsilon is the same, and keep falls
+  // below it by a margin proportional to split_margin.
+  float eps[3] = {}, keep[3] = {};
+  const float margins[3] = {0.0f, 0.5f, 1.0f};
+  for (int m = 0; m < 3; ++m) {
+    EstimatorConfig c = robust;
+    c.sensor_count = 4;
+    c.window = 16;
+    c.max_lag = 4;
+    c.every = 2;
+    c.similarity_rate = 0.05f;
+    c.split_margin = margins[m];
+    std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
+    BodySchemaEstimator est;
+    ASSERT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);
+    const auto a = test::band_limited_noise(3000, 0.9, 41);
+    const auto b = test::band_limited_noise(3000, 0.9, 42);
+    std::vector<std::uint16_t> frame(4);
+    bool checked_before = false;
+    for (std::size_t t = 0; t < 2900; ++t) {
+      for (std::size_t k = 0; k < 4; ++k) {
+        frame[k] = test::to_code(2048.0 + 500.0 * (k < 2 ? a : b)[t + 10 - k]);
+      }
+      est.push(frame);
+      if (!checked_before && t == 20) {  // null pairs not ready: the fixed epsilon for both
+        EXPECT_EQ(est.epsilon(), c.epsilon);
+        EXPECT_EQ(est.keep_epsilon(), c.epsilon);
+        checked_before = true;
+      }
+    }
+    eps[m] = est.epsilon();
+    keep[m] = est.keep_epsilon();
+    ASSERT_NE(eps[m], c.epsilon) << "the null threshold should be ready after 2,900 samples";
+  }
+  EXPECT_EQ(eps[0], eps[1]);
+  EXPECT_EQ(eps[0], eps[2]);
+  EXPECT_EQ(keep[0], eps[0]);
+  EXPECT_LT(keep[1], eps[1]);
+  EXPECT_NEAR(eps[2] - keep[2], 2.0f * (eps[1] - keep[1]), 1e-6f);
 }
 
 }  // namespace

@@ -12,14 +12,15 @@ namespace {
 
 struct OwnedClustering {
   explicit OwnedClustering(std::size_t n, std::size_t events = 0, bool two_link = false,
-                           std::uint16_t persistence = 0xFFFF)
-      : storage(Clustering::required_bytes(n, events, two_link) + 64) {
+                           std::uint16_t persistence = 0xFFFF, bool hysteresis = false)
+      : storage(Clustering::required_bytes(n, events, two_link, hysteresis) + 64) {
     auto* p = storage.data();
     const auto offset =
         (kArenaAlignment - reinterpret_cast<std::uintptr_t>(p) % kArenaAlignment) % kArenaAlignment;
-    Arena arena({p + offset, Clustering::required_bytes(n, events, two_link)});
-    ok = c.init(n, arena, events, two_link, persistence) && !arena.failed() &&
-         arena.used() == Clustering::required_bytes(n, events, two_link);
+    const std::size_t bytes = Clustering::required_bytes(n, events, two_link, hysteresis);
+    Arena arena({p + offset, bytes});
+    ok = c.init(n, arena, events, two_link, persistence, hysteresis) && !arena.failed() &&
+         arena.used() == bytes;
   }
   std::vector<std::byte> storage;
   Clustering c;
@@ -386,6 +387,64 @@ TEST(Clustering, ASensorChangingBodiesIsASplitAndAMerge) {
   EXPECT_EQ(e[0].sequence, 3U);
   EXPECT_EQ(e[1].sequence, 4U);
   EXPECT_EQ(o.c.event_ring().size(), 2U);
+}
+
+// Split hysteresis: a link that has lasted `persistence` updates is kept down to `keep`;
+// a newer one needs epsilon, and so does every merge.
+TEST(Clustering, SplitHysteresisKeepsALastingLinkDownToKeep) {
+  for (const bool two_link : {false, true}) {
+    OwnedClustering o(6, 0, two_link, 3, true);
+    ASSERT_TRUE(o.ok);
+    const std::vector<int> one = {0, 0, 0, 0, 0, 0};
+    // Links at 0.5 for three updates: they have lasted `persistence`.
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
+    // Every link falls between keep and epsilon: kept, one body.
+    EXPECT_EQ(o.c.update(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.3f, 0), 1U) << two_link;
+    // Without hysteresis (keep = epsilon) the same values split it into lone sensors.
+    EXPECT_EQ(o.c.update(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.4f, 0), 6U) << two_link;
+    // Once cut, a link needs epsilon again: the same 0.35 does not rejoin.
+    EXPECT_EQ(o.c.update(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.3f, 0), 6U) << two_link;
+    // Below keep a lasting link is cut as well.
+    for (int k = 0; k < 3; ++k) (void)o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0);
+    EXPECT_EQ(o.c.update(blocks(6, one, 0.25f, 0.0f), 0.4f, 0.3f, 0), 6U) << two_link;
+  }
+}
+
+TEST(Clustering, SplitHysteresisHoldsOnlyLinksThatHaveLasted) {
+  OwnedClustering o(6, 0, false, 3, true);
+  ASSERT_TRUE(o.ok);
+  const std::vector<int> halves = {0, 0, 0, 1, 1, 1};
+  const std::vector<int> one = {0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.0f), 0.4f, 0.3f, 0), 2U);
+  // A fresh merge (the cross links above epsilon for two updates, fewer than
+  // `persistence`) is undone as soon as they fall below epsilon, though above keep.
+  EXPECT_EQ(o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
+  EXPECT_EQ(o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
+  EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.35f), 0.4f, 0.3f, 0), 2U);
+  // A merge between keep and epsilon never happens, however long it lasts.
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.35f), 0.4f, 0.3f, 0), 2U);
+  // keep above epsilon is taken as epsilon (no link kept above its own threshold).
+  EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.45f), 0.4f, 0.9f, 0), 1U);
+}
+
+TEST(Clustering, SplitHysteresisNeedsOnlyTheLinkAgesAndOffIsThePlainRule) {
+  EXPECT_EQ(Clustering::required_bytes(12, 8, false, true) - Clustering::required_bytes(12, 8),
+            arena_bytes<std::uint16_t>(66));
+  EXPECT_EQ(Clustering::required_bytes(12, 8, true, true), Clustering::required_bytes(12, 8, true));
+  // Random similarities: with keep = epsilon the clustering with link ages gives the
+  // same partitions as the one without.
+  OwnedClustering plain(8, 0, false);
+  OwnedClustering aged(8, 0, false, 2, true);
+  ASSERT_TRUE(plain.ok && aged.ok);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int k = 0; k < 200; ++k) {
+    std::vector<float> s(64, 1.0f);
+    for (std::size_t i = 0; i < 8; ++i)
+      for (std::size_t j = i + 1; j < 8; ++j) s[i * 8 + j] = s[j * 8 + i] = u(rng) * u(rng);
+    ASSERT_EQ(plain.c.update(s, 0.5f), aged.c.update(s, 0.5f, 0.5f, 0)) << k;
+    for (std::size_t i = 0; i < 8; ++i) ASSERT_EQ(plain.c.labels()[i], aged.c.labels()[i]) << k;
+  }
 }
 
 }  // namespace

@@ -224,6 +224,16 @@ TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
   EXPECT_THROW(parse_scenario(replaced(read_text("ia_rotate"), "[method]", "[method]\nzero_lag_distances = 2"),
                               "s.toml"),
                ScenarioError);
+  EXPECT_EQ(estimator_config(tdoa.method, 12).split_margin, dsp::kSplitMargin);
+  EXPECT_EQ(estimator_config(paper.method, 12).split_margin, 0.0f);
+  const Scenario margin = parse_scenario(
+      replaced(read_text("ia_rotate"), "[method]", "[method]\nsplit_margin = 1.25"), "s.toml");
+  EXPECT_EQ(estimator_config(margin.method, 12).split_margin, 1.25f);
+  const Scenario margin_off = parse_scenario(
+      replaced(read_text("ia_rotate"), "[method]", "[method]\nsplit_margin = 0"), "s.toml");
+  EXPECT_EQ(estimator_config(margin_off.method, 12).split_margin, 0.0f);
+  const ScenarioError e = error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nsplit_margin = 5"));
+  EXPECT_EQ(e.key(), "method.split_margin") << e.what();
 }
 
 TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {

@@ -10,7 +10,12 @@ bodyschema_warnings(paper_scenarios_test)
 if(BODYSCHEMA_SANITIZE)
   add_test(NAME paper_scenarios COMMAND paper_scenarios_test --gtest_filter=-*Ib*:*EveryRun*:*Ii*)
 else()
-  add_test(NAME paper_scenarios COMMAND paper_scenarios_test --gtest_filter=-*Ib*:*EveryRun*)
+  add_test(NAME paper_scenarios COMMAND paper_scenarios_test
+           --gtest_filter=-*Ib*:*EveryRun*:*IiRelease*)
+  # The release half of Experiment II's bar on 10 seeds (11 runs of 100,000 steps, about
+  # half a minute): its own test, so that it runs beside the others.
+  add_test(NAME paper_scenarios_ii_release COMMAND paper_scenarios_test --gtest_filter=*IiRelease*)
+  set_tests_properties(paper_scenarios_ii_release PROPERTIES LABELS "integration" TIMEOUT 900)
 endif()
 set_tests_properties(paper_scenarios PROPERTIES LABELS "integration" TIMEOUT 900)
 
@@ -21,8 +26,9 @@ set_tests_properties(paper_scenarios PROPERTIES LABELS "integration" TIMEOUT 900
 add_test(NAME paper_scenarios_ib COMMAND paper_scenarios_test --gtest_filter=*Ib*)
 set_tests_properties(paper_scenarios_ib PROPERTIES LABELS "integration;known_gap" TIMEOUT 900)
 
-# Known gap: Experiment II with the robust similarity finds and keeps the right
-# partition within the issue's 8,000 / 2,000 steps on 7 of 10 seeds, not all
+# Known gap: Experiment II with the robust similarity keeps the right partition within
+# the issue's 8,000 steps of the release on every seed (paper_scenarios_ii_release), but
+# within 2,000 of the reconnection on 8 of seeds 1-10 and 3 of seeds 11-20, not all
 # (docs/REPRODUCTION.md).
 add_test(NAME paper_scenarios_ii_bar COMMAND paper_scenarios_test --gtest_filter=*EveryRun*)
 set_tests_properties(paper_scenarios_ii_bar PROPERTIES LABELS "integration;known_gap" TIMEOUT 900)

@@ -295,9 +295,13 @@ bool same_partition(std::span<const std::uint8_t> a, std::span<const std::uint8_
   return true;
 }
 
-PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant) {
+// steps: 100,000 is enough to judge the release. split_margin: negative, the method's.
+PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant,
+                        std::uint64_t steps = 150000, double split_margin = -1.0) {
   host_sim::Scenario scenario = host_sim::load_scenario("ii_two_robots");
   scenario.method.variant = variant;
+  scenario.method.split_margin = split_margin;
+  scenario.steps = steps;
   host_sim::SimulatedSource sim(scenario, seed);
   const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);
@@ -322,7 +326,7 @@ PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant) {
       if (right) ++re_right; else last_wrong_rejoined = step;
     }
   }
-  EXPECT_EQ(est.counters().samples, 150000U);
+  EXPECT_EQ(est.counters().samples, steps);
   // Samples after the change until the first one from which it stays right.
   return {last_wrong_free - 50000, last_wrong_rejoined - 100000,
           static_cast<double>(free_right) / static_cast<double>(free_rows),
@@ -345,6 +349,24 @@ TEST(PaperScenarios, IiRobustSimilarityTellsTheTwoRobotsApart) {
   EXPECT_LE(robust.reconnect_found, 3000U);
   EXPECT_GE(robust.right_rejoined, 0.9);
   EXPECT_LT(paper.right_free, 0.3);
+}
+
+// The release half of the bar, met on every seed since the split margin
+// (docs/REPRODUCTION.md, Experiment II, session 8): the right partition within 8,000
+// steps of the release, kept to the reconnection. Without the margin seed 2 misses it
+// (K2 splits while the null threshold climbs past its weakest link).
+TEST(PaperScenarios, IiReleaseFoundWithin8000StepsOnSeedsOneToTen) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const PartitionTrack t = track_ii(seed, host_sim::MethodVariant::robust, 100000);
+    std::printf("ii seed %llu: release kept right from +%llu (right %.0f %% of the free phase)\n",
+                static_cast<unsigned long long>(seed),
+                static_cast<unsigned long long>(t.release_found), 100 * t.right_free);
+    EXPECT_LE(t.release_found, 8000U) << "seed " << seed;
+  }
+  const PartitionTrack no_margin = track_ii(2, host_sim::MethodVariant::robust, 100000, 0.0);
+  std::printf("ii seed 2 without the split margin: release kept right from +%llu\n",
+              static_cast<unsigned long long>(no_margin.release_found));
+  EXPECT_GT(no_margin.release_found, 8000U) << "the margin is what keeps seed 2's K2 together";
 }
 
 // The bar, not met yet on every seed (known_gap): the right partition within

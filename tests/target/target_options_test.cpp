@@ -108,6 +108,11 @@ TEST(TargetOptions, SimilarityDistancesFollowTheMethodAndOverrideIt) {
   EXPECT_TRUE(parse("image.elf --zero-lag-distances 1").options.config.zero_lag_distances);
   EXPECT_FALSE(parse("image.elf --zero-lag-distances 0 --method robust").options.config.zero_lag_distances);
   EXPECT_FALSE(parse("image.elf --zero-lag-distances 2").ok);
+  EXPECT_EQ(parse("image.elf").options.config.split_margin, 0.0f);
+  EXPECT_EQ(parse("image.elf --method robust").options.config.split_margin, dsp::kSplitMargin);
+  EXPECT_EQ(parse("image.elf --split-margin 1.5").options.config.split_margin, 1.5f);
+  EXPECT_EQ(parse("image.elf --split-margin 0 --method robust").options.config.split_margin, 0.0f);
+  EXPECT_EQ(parse("image.elf --split-margin 0x3f000000").options.config.split_margin, 0.5f);
 }
 
 TEST(TargetOptions, EveryOption) {
@@ -154,6 +159,9 @@ TEST(TargetOptions, BadArgumentsAreRefusedByName) {
       {"i --samples 0", "option --samples: '0' is not a valid number"},
       {"i --learning-rate 0.00123456789", "--learning-rate '0.00123456789': give at most 7"},
       {"i --epsilon 1e-30", "--epsilon '1e-30'"},
+      {"i --split-margin 5", "--split-margin '5': give a number in [0, 4]"},
+      {"i --split-margin -1", "--split-margin '-1'"},
+      {"i --split-margin half", "--split-margin 'half'"},
   };
   for (const auto& [line, message] : cases) {
     const Parsed p = parse(line);

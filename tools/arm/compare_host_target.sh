@@ -12,7 +12,9 @@
 # robust method (the programs' default: confident TDOAs, smoothed-curve similarity with
 # null pairs, stress refinement, similarity and zero-lag blends, path completion), on
 # the large image since its smoothed curves do not fit the I-a and I-b arenas: I-a, the
-# 3-D K 5 case and the damaged I-a stream.
+# 3-D K 5 case and the damaged I-a stream; and Experiment II (24 sensors, w 80, T 120)
+# for 20,000 steps, long enough for the null-pair threshold and the clustering's split
+# hysteresis to act (about 20 s under QEMU).
 # Configures and builds what is missing: build/host-release (target bodyschema) and
 # build/arm-cortex-m4f (the mps2-an386 images), or HOST_BUILD_DIR / ARM_BUILD_DIR.
 # --update-golden rewrites tests/target/data/ia_avoid_3000.{csv,schema.txt}, the
@@ -134,9 +136,12 @@ compare ia_damaged bodyschema_fw_mps2_an386_ia "$damaged" paper
 compare ia_robust bodyschema_fw_mps2_an386 "$stream" robust
 compare 3d_k5_robust bodyschema_fw_mps2_an386 "$stream" robust --dims 3 --every 5 --learning-rate 0.002 --epsilon 0.05
 compare ia_damaged_robust bodyschema_fw_mps2_an386 "$damaged" robust
+ii_stream="$work/ii_two_robots_20000.csv"
+"$host_bin" --no-progress run ii_two_robots --steps 20000 --record "$ii_stream" >/dev/null
+compare ii_robust bodyschema_fw_mps2_an386 "$ii_stream" robust --window 80 --max-lag 120
 
 if [[ $failures -eq 0 ]]; then
-  echo "compare_host_target: PASS ($cases cases, $steps steps, host $(uname -m) vs Cortex-M4 under QEMU)"
+  echo "compare_host_target: PASS ($cases cases, I-a streams of $steps steps, host $(uname -m) vs Cortex-M4 under QEMU)"
 else
   echo "compare_host_target: FAIL ($failures of $cases cases differ; outputs in ${keep:-a temporary directory, rerun with --keep DIR})"
   exit 1

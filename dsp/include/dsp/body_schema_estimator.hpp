@@ -18,6 +18,8 @@
 //                    (config.similarity_distances) SimilarityDistance: F-hat blended
 //                                                with the signals' correlation distance
 //                    (config.two_link_merges)    Clustering: a merge needs two links
+//                    (config.split_margin)       Clustering: a link inside a cluster
+//                                                is cut only clearly below epsilon
 //                    (config.zero_lag_distances) ZeroLagDistance: the signals' zero-lag
 //                                                correlation distance, where it makes
 //                                                the distances more like a map
@@ -89,7 +91,8 @@ class BodySchemaEstimator {
            arena_bytes<float>(lag_stride(c.max_lag)) +  // R(d) scratch
            IncrementalMap::required_bytes(c.sensor_count) +
            PowerIterationMds::required_bytes(c.sensor_count) +
-           Clustering::required_bytes(c.sensor_count, c.event_capacity, c.two_link_merges) +
+           Clustering::required_bytes(c.sensor_count, c.event_capacity, c.two_link_merges,
+                                      c.split_margin > 0.0f) +
            (c.similarity == Similarity::smoothed_curve
                 ? arena_bytes<std::byte>(sizeof(SmoothedCorrelation)) +
                       SmoothedCorrelation::required_bytes(c.sensor_count, c.max_lag)
@@ -198,6 +201,14 @@ class BodySchemaEstimator {
   /// is held as it was (periodic motion: delayed copies correlate as well as real pairs).
   [[nodiscard]] float epsilon() const {
     return null_ != nullptr && null_->ready() ? null_->threshold() : config_.epsilon;
+  }
+  /// The threshold a link inside a reported cluster must stay above (split hysteresis,
+  /// config.split_margin): epsilon - split_margin sd of the null pool once the null
+  /// threshold is ready; epsilon otherwise.
+  [[nodiscard]] float keep_epsilon() const {
+    return null_ != nullptr && null_->ready()
+               ? null_->threshold() - config_.split_margin * null_->spread()
+               : config_.epsilon;
   }
   /// Evaluates pair (i, j) now (after sync_all()), without touching F-hat (tests, tools).
   PairEstimate evaluate_now(std::size_t i, std::size_t j, std::span<float> r);

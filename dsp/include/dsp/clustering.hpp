@@ -25,8 +25,18 @@
 // two old clusters is held apart from both. Measured on Experiment II
 // (docs/REPRODUCTION.md).
 //
+// Split hysteresis (beyond the paper; issue 7, EstimatorConfig::split_margin): a link
+// that has lasted `persistence` updates in a row (the estimator: one smoothing horizon
+// of the similarity, as for a lasting bridge) counts while R-hat exceeds a lower `keep`
+// threshold; a newer link needs epsilon. A body then splits only when its links fall
+// clearly below the threshold, not when the threshold (which the estimator derives
+// from null pairs, and which wanders with them) rises a little past a body's weakest
+// link; a fresh false merge is undone as soon as its links drop below epsilon, as
+// before. Merges need epsilon. With keep = epsilon it is the plain rule.
+//
 // Memory: 9 n bytes, plus 32 bytes per kept morphology event; with two-link merges also
-// 16 n + 7 n bytes of scratch and 2 bytes per pair of link ages. Cost: O(n^2) per update (O(n^3) worst case when labels
+// 16 n + 7 n bytes of scratch and 2 bytes per pair of link ages; with split hysteresis
+// alone the link ages. Cost: O(n^2) per update (O(n^3) worst case when labels
 // collide).
 #pragma once
 
@@ -58,25 +68,37 @@ class Clustering {
 
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors,
                                                             std::size_t event_capacity = 0,
-                                                            bool two_link_merges = false) {
+                                                            bool two_link_merges = false,
+                                                            bool split_hysteresis = false) {
     return 5 * arena_bytes<std::uint8_t>(sensors) + 2 * arena_bytes<std::uint16_t>(sensors) +
            (event_capacity != 0 ? arena_bytes<MorphologyEvent>(event_capacity) : 0) +
-           (two_link_merges ? arena_bytes<std::uint64_t>(2 * sensors) + arena_bytes<std::uint8_t>(7 * sensors) +
-                                  arena_bytes<std::uint16_t>(sensors * (sensors - 1) / 2)
-                            : 0);
+           (two_link_merges ? arena_bytes<std::uint64_t>(2 * sensors) + arena_bytes<std::uint8_t>(7 * sensors)
+                            : 0) +
+           (two_link_merges || split_hysteresis
+                ? arena_bytes<std::uint16_t>(sensors * (sensors - 1) / 2)
+                : 0);
   }
 
   /// event_capacity: how many of the latest morphology events are kept (0: none).
   /// two_link_merges: see above; a lone link that has lasted `bridge_persistence`
   /// updates in a row merges all the same (a body whose graph is a chain is not kept
   /// apart for ever; the default: never). 0 is taken as 1.
+  /// split_hysteresis: see above (the link ages it needs); a link is kept down to
+  /// `keep` once it has lasted `bridge_persistence` updates.
   bool init(std::size_t sensors, Arena& arena, std::size_t event_capacity = 0,
-            bool two_link_merges = false, std::uint16_t bridge_persistence = 0xFFFF);
+            bool two_link_merges = false, std::uint16_t bridge_persistence = 0xFFFF,
+            bool split_hysteresis = false);
 
   /// Recomputes the components of the graph R-hat > epsilon. `similarity` is n x n.
   /// Returns the number of clusters.
   /// `sample` stamps the morphology events this update finds.
-  std::size_t update(std::span<const float> similarity, float epsilon, std::uint64_t sample = 0);
+  std::size_t update(std::span<const float> similarity, float epsilon, std::uint64_t sample = 0) {
+    return update(similarity, epsilon, epsilon, sample);
+  }
+  /// The same with split hysteresis (init with split_hysteresis): a link that has lasted
+  /// bridge_persistence updates counts while R-hat > keep (taken as epsilon if larger).
+  std::size_t update(std::span<const float> similarity, float epsilon, float keep,
+                     std::uint64_t sample);
 
   [[nodiscard]] std::span<const std::uint8_t> labels() const { return labels_; }
   [[nodiscard]] std::size_t cluster_count() const { return count_; }
@@ -103,7 +125,10 @@ class Clustering {
   void record_events(std::uint64_t sample);  // labels_ (old) against root_label_ (new)
   /// Two-link merges: the adjacency words = the graph similarity > epsilon without the
   /// bridges that would merge clusters of the previous partition.
-  void build_links(std::span<const float> similarity, float epsilon);
+  void build_links(std::span<const float> similarity, float epsilon, float keep);
+  /// Whether pair i < j (similarity s) is a link of the graph now: above epsilon, or
+  /// above keep once it has lasted bridge_persistence updates; ages its link.
+  bool link(float s, std::size_t i, std::size_t j, float epsilon, float keep);
   void push_event(MorphologyEvent::Kind kind, std::uint8_t label, std::uint8_t parts,
                   std::uint64_t members, std::uint64_t sample);
 

@@ -92,9 +92,14 @@ struct EstimatorConfig {
   /// makes them more like a map of dims dimensions (ZeroLagDistance; beyond the paper).
   /// Needs Similarity::smoothed_curve. The robust method sets it.
   bool zero_lag_distances = false;
+  /// Split hysteresis of the clustering, in standard deviations of the null pool
+  /// (NullSimilarity::spread()): once the null threshold epsilon is ready, a link inside
+  /// a reported cluster is kept while R-hat > epsilon - split_margin sd (Clustering;
+  /// beyond the paper). 0: off. The robust method sets kSplitMargin. In [0, 4].
+  float split_margin = 0.0f;
   // (Fields ordered so the struct has as little padding as it can: it is copied into
-  // every estimator, and the I-a microcontroller image counts its bytes. The last
-  // field's 2 bytes of tail padding are free for the next flags.)
+  // every estimator, and the I-a microcontroller image counts its bytes. The 2 bytes of
+  // padding between zero_lag_distances and split_margin are free for the next flags.)
 };
 
 /// The two methods the programs offer, as bundles of the choices above.
@@ -106,6 +111,9 @@ enum class Method : std::uint8_t {
 /// Stress-majorization steps of the robust method: from the classical map, 5 steps
 /// take ~95 % and 10 steps all of the gain 300 steps give (I-a (c), docs/REPRODUCTION.md).
 inline constexpr std::uint8_t kStressSteps = 10;
+/// The robust method's split margin, in null standard deviations (docs/REPRODUCTION.md,
+/// Experiment II, session 8: 0.25 still lets a robot split, 1 delays the release).
+inline constexpr float kSplitMargin = 0.5f;
 
 /// Sets the fields a Method decides (similarity, tdoa, stress_iterations,
 /// exclude_noisy, similarity_distances, two_link_merges, zero_lag_distances) and leaves
@@ -118,6 +126,7 @@ constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.similarity_distances = m != Method::paper;
   c.two_link_merges = m != Method::paper;
   c.zero_lag_distances = m != Method::paper;
+  c.split_margin = m == Method::paper ? 0.0f : kSplitMargin;
 }
 
 /// Checks a configuration without touching memory. init() calls it first; it is
@@ -148,6 +157,7 @@ constexpr void apply_method(EstimatorConfig& c, Method m) {
     return Status::similarity_rate_invalid;
   }
   if (c.mds_iterations < 1) return Status::mds_iterations_zero;
+  if (!(c.split_margin >= 0.0f && c.split_margin <= 4.0f)) return Status::split_margin_invalid;
   if (c.zero_lag_distances && c.similarity != Similarity::smoothed_curve) {
     return Status::zero_lag_needs_smoothed_curve;
   }

@@ -89,6 +89,9 @@ class NullSimilarity {
   [[nodiscard]] bool ready() const;
   /// The clustering threshold by the rule above (only meaningful when ready()).
   [[nodiscard]] float threshold() const { return threshold_; }
+  /// sd of the pool (the threshold is its mean + q sd): the null statistic's own spread,
+  /// the unit of the clustering's split margin (EstimatorConfig::split_margin).
+  [[nodiscard]] float spread() const { return spread_; }
   /// S of null pair m (sensor m against sensor (m + 1) mod n, D + m (w + 2T) older).
   [[nodiscard]] float value(std::size_t m) const;
   [[nodiscard]] std::size_t pairs() const { return n_; }
@@ -114,6 +117,7 @@ class NullSimilarity {
   std::uint32_t warmup_ = 0;
   float quantile_ = 0.0f;
   float threshold_ = 1.0f;
+  float spread_ = 0.0f;
   float pool_rate_ = 0.0f;
   float s_sum_ = 0.0f;     // EMA of S over null evaluations (ratio form: / weight_)
   float s_sq_sum_ = 0.0f;  // EMA of S^2

@@ -26,6 +26,7 @@ enum class Status : std::uint8_t {
   arena_too_small,       ///< the caller's buffer is smaller than required_bytes()
   arena_misaligned,      ///< the caller's buffer is not aligned to kArenaAlignment
   zero_lag_needs_smoothed_curve,  ///< zero_lag_distances reads the smoothed curves (similarity)
+  split_margin_invalid,  ///< split_margin (null standard deviations) must lie in [0, 4]
 };
 
 /// Short, stable, human-readable text for a status ("window (w) must be >= 2").

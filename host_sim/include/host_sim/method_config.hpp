@@ -27,6 +27,7 @@ namespace bodyschema::host_sim {
   if (m.similarity_distances >= 0) c.similarity_distances = m.similarity_distances == 1;
   if (m.two_link_merges >= 0) c.two_link_merges = m.two_link_merges == 1;
   if (m.zero_lag_distances >= 0) c.zero_lag_distances = m.zero_lag_distances == 1;
+  if (m.split_margin >= 0.0) c.split_margin = static_cast<float>(m.split_margin);
   return c;
 }
 

@@ -66,6 +66,10 @@ struct MethodParameters {
   /// distance where that makes them more like a map (dsp/zero_lag_distance.hpp; needs
   /// the robust similarity), 0 not; -1: the variant's own (robust 1, paper 0).
   int zero_lag_distances = -1;
+  /// [method] split_margin: the clustering's split hysteresis in null standard
+  /// deviations (dsp/clustering.hpp), in [0, 4]; negative: the variant's own (robust
+  /// dsp::kSplitMargin, paper 0).
+  double split_margin = -1.0;
 };
 
 struct LightParameters {
