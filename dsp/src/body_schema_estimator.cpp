@@ -50,7 +50,9 @@ std::uint16_t plan_round(const EstimatorConfig& c) {
   }
   load[k - 1] += 18 * n * n;  // double centring
   if (c.similarity_distances) load[k - 1] += 100 * pairs;  // SimilarityDistance::blend (measured ~96)
-  if (c.zero_lag_distances) {  // ZeroLagDistance::select: 5 x (B, 4 products with n x (dims + 2))
+  // ZeroLagDistance::select: 5 x (B, 4 products with n x (dims + 2)) in a warm round; a
+  // cold one (the first, or the map's sensors changed) runs 31 products, once: not planned for.
+  if (c.zero_lag_distances) {
     load[k - 1] += (ZeroLagDistance::kWeightSteps + 1) *
                    (12 + 8 * (ZeroLagDistance::kWarmIterations + 1) *
                              (dims + ZeroLagDistance::kGuardColumns)) *
