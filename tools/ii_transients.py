@@ -2,7 +2,7 @@
 """Experiment II: how long the clustering's wrong partitions last, and what a hold would do.
 
     tools/ii_transients.py [--seeds 1-10] [--holds 1,8,33] [--merge-hold M] [--hysteresis MARGIN]
-                           [--program build/host-release/tests/integration/ii_partitions]
+                           [--split-margin M] [--program build/host-release/tests/integration/ii_partitions]
 
 Runs ii_partitions (tests/integration/ii_partitions.cpp) once per seed (two at a time)
 and prints, per seed:
@@ -20,7 +20,10 @@ and prints, per seed:
     samples. The hold does not feed back into the similarity, so simulating it on the
     recorded partitions gives exactly what the estimator would report with it.
     --merge-hold M holds a change that only merges reported clusters M updates instead
-    (1: at once), the others H.
+    (1: at once), the others H. --hysteresis MARGIN simulates an edge rule on the
+    similarities (on above epsilon + MARGIN, off at epsilon); --split-margin M sets the
+    estimator's own split hysteresis (EstimatorConfig::split_margin; default: the
+    robust method's).
 
 The numbers are in docs/REPRODUCTION.md ("Experiment II", "Flicker: a hold measured").
 """
@@ -36,8 +39,9 @@ GRID = 100  # the rows `bodyschema run` checks
 EVERY = 10  # K in ii_two_robots.toml
 
 
-def run(program, seed, hysteresis):
+def run(program, seed, hysteresis, split_margin):
     args = [program, str(seed)] + (["--hysteresis", str(hysteresis)] if hysteresis is not None else [])
+    args += ["--split-margin", str(split_margin)] if split_margin is not None else []
     out = subprocess.run(args, check=True, capture_output=True, text=True).stdout
     rows = []
     for line in out.splitlines():
@@ -140,13 +144,15 @@ def main():
     p.add_argument("--seeds", default="1-10")
     p.add_argument("--holds", default="1,8,33")
     p.add_argument("--hysteresis", type=float, default=None)
+    p.add_argument("--split-margin", type=float, default=None,
+                   help="the estimator's split margin in null sds (default: the method's)")
     p.add_argument("--merge-hold", type=int, default=None,
                    help="hold for changes that only merge reported clusters (default: the same H)")
     p.add_argument("--program", default=str(root / "build/host-release/tests/integration/ii_partitions"))
     a = p.parse_args()
     seeds = seed_range(a.seeds)
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
-        runs = dict(zip(seeds, pool.map(lambda s: run(a.program, s, a.hysteresis), seeds)))
+        runs = dict(zip(seeds, pool.map(lambda s: run(a.program, s, a.hysteresis, a.split_margin), seeds)))
 
     print("wrong partitions: first-last sample (samples, what)")
     for s in seeds:

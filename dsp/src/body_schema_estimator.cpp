@@ -122,7 +122,7 @@ Status BodySchemaEstimator::init(const EstimatorConfig& config, std::span<std::b
                             config.initial_similarity, carver) &&
                   mds_.init(n, config.dims, carver) &&
                   clustering_.init(n, carver, config.event_capacity, config.two_link_merges,
-                                   bridge_persistence(config), config.split_margin > 0.0f) &&
+                                   bridge_persistence(config), uses_split_margin(config)) &&
                   init_extensions(config, carver);
   r_scratch_ = carver.take<float>(lag_stride(config.max_lag));
   if (!ok || carver.failed()) {
@@ -440,7 +440,8 @@ void BodySchemaEstimator::finish_round() {
 void BodySchemaEstimator::cluster() {
   const float epsilon = this->epsilon();
   if (epsilon < NullSimilarity::kUndecidable) {
-    clustering_.update(map_.similarities(), epsilon, keep_epsilon(), counters_.samples);
+    clustering_.update_with_hysteresis(map_.similarities(), epsilon, keep_epsilon(),
+                                       counters_.samples);
   }  // else: independent-looking pairs as similar as any, no evidence to cluster on
   if (config_.every < std::size_t{config_.dims} + 2U) mds_pending_ = false;
 }

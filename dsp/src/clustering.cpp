@@ -179,9 +179,8 @@ void Clustering::build_links(std::span<const float> similarity, float epsilon, f
   }
 }
 
-std::size_t Clustering::update(std::span<const float> similarity, float epsilon, float keep,
-                               std::uint64_t sample) {
-  keep = keep < epsilon ? keep : epsilon;
+std::size_t Clustering::update_with_hysteresis(std::span<const float> similarity, float epsilon,
+                                               float keep, std::uint64_t sample) {
   for (std::size_t i = 0; i < n_; ++i) {
     parent_[i] = static_cast<std::uint8_t>(i);
     root_label_[i] = kNone;

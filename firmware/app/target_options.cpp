@@ -224,11 +224,14 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
       ok = parse_integer(value, on) && on <= 1;
       c.zero_lag_distances = on == 1;
     } else if (option == "--split-margin") {
-      if (!parse_exact_float(value, c.split_margin) ||
-          !(c.split_margin >= 0.0f && c.split_margin <= 4.0f)) {
+      if (!parse_exact_float(value, c.split_margin)) {
         return err.fail("--split-margin '", value,
-                        "': give a number in [0, 4] of at most 7 significant digits "
+                        "': give at most 7 significant digits and an exponent within 10 "
                         "(e.g. 0.5), or the IEEE bits (e.g. 0x3f000000)");
+      }
+      if (!(c.split_margin >= 0.0f && c.split_margin <= 4.0f)) {
+        return err.fail("--split-margin '", value,
+                        "' is outside [0, 4] (null standard deviations)");
       }
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);

@@ -27,8 +27,9 @@
 //                           the distances more like a map (default 0; robust 1; needs the
 //                           smoothed curves of --method robust)
 //     --split-margin M      split hysteresis of the clustering in null standard
-//                           deviations, in [0, 4] (default 0; robust 0.5; acts with the
-//                           null threshold of --method robust)
+//                           deviations, in [0, 4]: a link that has lasted 1/lambda_s
+//                           updates is cut only below epsilon - M sd (default 0; robust
+//                           0.5; acts only with the null pairs of --method robust)
 //                           (--method is applied first, so these override it in any order)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //

@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -96,9 +97,20 @@ struct MethodOverrides {
         ->check(CLI::IsMember({0, 1}));
     cmd.add_option("--split-margin", split_margin,
                    "split hysteresis of the clustering, in standard deviations of the null "
-                   "pool: a link inside a cluster is cut only below epsilon - margin sd "
-                   "(robust 0.5, paper 0)")
-        ->check(CLI::Range(0.0f, 4.0f));
+                   "pairs: a link that has lasted 1/lambda_s updates is cut only below "
+                   "epsilon - margin sd (robust 0.5, paper 0; acts with the robust "
+                   "similarity's null threshold)")
+        ->check(CLI::Validator(
+            [](std::string& text) -> std::string {
+              char* end = nullptr;
+              const double v = std::strtod(text.c_str(), &end);
+              if (end == text.c_str() || *end != '\0') return "'" + text + "' is not a number";
+              if (!(v >= 0.0 && v <= 4.0)) {
+                return "'" + text + "' is outside [0, 4] (null standard deviations)";
+              }
+              return {};
+            },
+            "in [0, 4]"));
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
     cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");

@@ -43,6 +43,7 @@ TEST(BodySchemaEstimator, RequiredBytesIsExactlyWhatInitTakes) {
           c.similarity_distances = variant % 2 == 0;
           c.two_link_merges = variant % 2 == 0;
           c.zero_lag_distances = c.similarity == Similarity::smoothed_curve;
+          c.split_margin = variant == 5 ? 0.5f : 0.0f;  // the link ages alone (no two-link)
           if (variant == 4) c.event_capacity = 0;  // as in the microcontroller images
           c.tdoa = TdoaRule::confident;
         }
@@ -280,7 +281,7 @@ TEST(BodySchemaEstimator, TwoIndependentGroupsGiveTwoClustersOneGroupGivesOne) {
 }
 
 // Split hysteresis: the robust method sets kSplitMargin; once the null threshold is
-// ready, a link inside a cluster is kept down to epsilon - split_margin sd of the pool.
+// ready, a lasting link is kept down to epsilon - min(split_margin, q) sd of the pool.
 TEST(BodySchemaEstimator, SplitMarginLowersTheKeepThresholdBySdsOfTheNullPool) {
   EstimatorConfig robust;
   apply_method(robust, Method::robust);
@@ -290,11 +291,22 @@ TEST(BodySchemaEstimator, SplitMarginLowersTheKeepThresholdBySdsOfTheNullPool) {
   EXPECT_EQ(paper.split_margin, 0.0f);
   EXPECT_NE(std::string(to_string(Status::split_margin_invalid)).find("split_margin"), std::string::npos);
 
-  // The same stream with margins 0, 0.5 and 1: epsilon is the same, and keep falls
-  // below it by a margin proportional to split_margin.
-  float eps[3] = {}, keep[3] = {};
-  const float margins[3] = {0.0f, 0.5f, 1.0f};
-  for (int m = 0; m < 3; ++m) {
+  // Without the null pairs the margin cannot act and costs nothing: the paper method
+  // with a margin needs the same arena as without (the I-a image's arena is exact).
+  EstimatorConfig paper_margin = paper;
+  paper_margin.split_margin = 0.5f;
+  EXPECT_EQ(BodySchemaEstimator::required_bytes(paper_margin), BodySchemaEstimator::required_bytes(paper));
+  EstimatorConfig robust_off = robust;
+  robust_off.two_link_merges = false;
+  EstimatorConfig robust_on = robust_off;
+  robust_off.split_margin = 0.0f;
+  EXPECT_GT(BodySchemaEstimator::required_bytes(robust_on), BodySchemaEstimator::required_bytes(robust_off));
+
+  // The same stream with margins 0, 0.5, 1 and 4: epsilon is the same, and keep falls
+  // below it by min(split_margin, q) sd of the null pool, never below the pool's mean.
+  float eps[4] = {}, keep[4] = {};
+  const float margins[4] = {0.0f, 0.5f, 1.0f, 4.0f};
+  for (int m = 0; m < 4; ++m) {
     EstimatorConfig c = robust;
     c.sensor_count = 4;
     c.window = 16;
@@ -320,15 +332,24 @@ TEST(BodySchemaEstimator, SplitMarginLowersTheKeepThresholdBySdsOfTheNullPool) {
         checked_before = true;
       }
     }
+    const NullSimilarity* null = est.null_similarity();
+    ASSERT_NE(null, nullptr);
+    ASSERT_TRUE(null->ready()) << "the null threshold should be ready after 2,900 samples";
     eps[m] = est.epsilon();
     keep[m] = est.keep_epsilon();
-    ASSERT_NE(eps[m], c.epsilon) << "the null threshold should be ready after 2,900 samples";
+    EXPECT_EQ(eps[m], null->threshold());
+    const float q = null->quantile();
+    EXPECT_EQ(keep[m], null->threshold() - (margins[m] < q ? margins[m] : q) * null->spread());
+    EXPECT_GT(null->spread(), 0.0f);
+    ASSERT_LT(q, 4.0f);  // n = 4: q = sqrt(2 ln 6), so a margin of 4 is clamped
   }
   EXPECT_EQ(eps[0], eps[1]);
   EXPECT_EQ(eps[0], eps[2]);
+  EXPECT_EQ(eps[0], eps[3]);
   EXPECT_EQ(keep[0], eps[0]);
   EXPECT_LT(keep[1], eps[1]);
   EXPECT_NEAR(eps[2] - keep[2], 2.0f * (eps[1] - keep[1]), 1e-6f);
+  EXPECT_LT(keep[3], keep[2]);
 }
 
 }  // namespace

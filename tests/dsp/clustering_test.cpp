@@ -397,16 +397,16 @@ TEST(Clustering, SplitHysteresisKeepsALastingLinkDownToKeep) {
     ASSERT_TRUE(o.ok);
     const std::vector<int> one = {0, 0, 0, 0, 0, 0};
     // Links at 0.5 for three updates: they have lasted `persistence`.
-    for (int k = 0; k < 3; ++k) EXPECT_EQ(o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
     // Every link falls between keep and epsilon: kept, one body.
-    EXPECT_EQ(o.c.update(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.3f, 0), 1U) << two_link;
+    EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.3f, 0), 1U) << two_link;
     // Without hysteresis (keep = epsilon) the same values split it into lone sensors.
-    EXPECT_EQ(o.c.update(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.4f, 0), 6U) << two_link;
+    EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.4f, 0), 6U) << two_link;
     // Once cut, a link needs epsilon again: the same 0.35 does not rejoin.
-    EXPECT_EQ(o.c.update(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.3f, 0), 6U) << two_link;
+    EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, one, 0.35f, 0.0f), 0.4f, 0.3f, 0), 6U) << two_link;
     // Below keep a lasting link is cut as well.
-    for (int k = 0; k < 3; ++k) (void)o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0);
-    EXPECT_EQ(o.c.update(blocks(6, one, 0.25f, 0.0f), 0.4f, 0.3f, 0), 6U) << two_link;
+    for (int k = 0; k < 3; ++k) (void)o.c.update_with_hysteresis(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0);
+    EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, one, 0.25f, 0.0f), 0.4f, 0.3f, 0), 6U) << two_link;
   }
 }
 
@@ -415,16 +415,32 @@ TEST(Clustering, SplitHysteresisHoldsOnlyLinksThatHaveLasted) {
   ASSERT_TRUE(o.ok);
   const std::vector<int> halves = {0, 0, 0, 1, 1, 1};
   const std::vector<int> one = {0, 0, 0, 0, 0, 0};
-  for (int k = 0; k < 5; ++k) EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.0f), 0.4f, 0.3f, 0), 2U);
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, halves, 0.5f, 0.0f), 0.4f, 0.3f, 0), 2U);
   // A fresh merge (the cross links above epsilon for two updates, fewer than
   // `persistence`) is undone as soon as they fall below epsilon, though above keep.
-  EXPECT_EQ(o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
-  EXPECT_EQ(o.c.update(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
-  EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.35f), 0.4f, 0.3f, 0), 2U);
+  EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
+  EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, one, 0.5f, 0.0f), 0.4f, 0.3f, 0), 1U);
+  EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, halves, 0.5f, 0.35f), 0.4f, 0.3f, 0), 2U);
   // A merge between keep and epsilon never happens, however long it lasts.
-  for (int k = 0; k < 10; ++k) EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.35f), 0.4f, 0.3f, 0), 2U);
-  // keep above epsilon is taken as epsilon (no link kept above its own threshold).
-  EXPECT_EQ(o.c.update(blocks(6, halves, 0.5f, 0.45f), 0.4f, 0.9f, 0), 1U);
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(o.c.update_with_hysteresis(blocks(6, halves, 0.5f, 0.35f), 0.4f, 0.3f, 0), 2U);
+}
+
+// Two-link merges with split hysteresis: a lone bridge merges once it has lasted, and
+// is then held down to keep like any lasting link.
+TEST(Clustering, SplitHysteresisHoldsALoneBridgeThatHasLastedAndMerged) {
+  OwnedClustering o(8, 0, true, 3, true);
+  ASSERT_TRUE(o.ok);
+  const auto with_bridge = [](float v) {
+    std::vector<float> s = two_groups(8, {});
+    s[3 * 8 + 4] = s[4 * 8 + 3] = v;
+    return s;
+  };
+  EXPECT_EQ(o.c.update_with_hysteresis(two_groups(8, {}), 0.4f, 0.3f, 0), 2U);
+  EXPECT_EQ(o.c.update_with_hysteresis(with_bridge(0.5f), 0.4f, 0.3f, 0), 2U);  // age 1
+  EXPECT_EQ(o.c.update_with_hysteresis(with_bridge(0.5f), 0.4f, 0.3f, 0), 2U);  // age 2
+  EXPECT_EQ(o.c.update_with_hysteresis(with_bridge(0.5f), 0.4f, 0.3f, 0), 1U);  // lasted: merges
+  EXPECT_EQ(o.c.update_with_hysteresis(with_bridge(0.35f), 0.4f, 0.3f, 0), 1U);  // held
+  EXPECT_EQ(o.c.update_with_hysteresis(with_bridge(0.25f), 0.4f, 0.3f, 0), 2U);  // cut
 }
 
 TEST(Clustering, SplitHysteresisNeedsOnlyTheLinkAgesAndOffIsThePlainRule) {
@@ -442,7 +458,7 @@ TEST(Clustering, SplitHysteresisNeedsOnlyTheLinkAgesAndOffIsThePlainRule) {
     std::vector<float> s(64, 1.0f);
     for (std::size_t i = 0; i < 8; ++i)
       for (std::size_t j = i + 1; j < 8; ++j) s[i * 8 + j] = s[j * 8 + i] = u(rng) * u(rng);
-    ASSERT_EQ(plain.c.update(s, 0.5f), aged.c.update(s, 0.5f, 0.5f, 0)) << k;
+    ASSERT_EQ(plain.c.update(s, 0.5f), aged.c.update_with_hysteresis(s, 0.5f, 0.5f, 0)) << k;
     for (std::size_t i = 0; i < 8; ++i) ASSERT_EQ(plain.c.labels()[i], aged.c.labels()[i]) << k;
   }
 }

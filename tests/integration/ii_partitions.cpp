@@ -55,15 +55,34 @@ std::size_t root(std::vector<std::size_t>& parent, std::size_t x) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2 && !(argc == 4 && std::strcmp(argv[2], "--hysteresis") == 0)) {
-    std::fprintf(stderr, "usage: ii_partitions SEED [--hysteresis MARGIN]\n");
+  // --hysteresis: the edge rule simulated below (an edge on above epsilon + MARGIN, off
+  // at epsilon); --split-margin: the estimator's own split hysteresis, in null sds.
+  bool hysteresis = false;
+  float margin = 0.0f;
+  double split_margin = -1.0;  // the method's
+  bool usage_ok = argc >= 2 && argc % 2 == 0;
+  for (int a = 2; usage_ok && a + 1 < argc; a += 2) {
+    char* end = nullptr;
+    const double v = std::strtod(argv[a + 1], &end);
+    usage_ok = end != argv[a + 1] && *end == '\0';
+    if (std::strcmp(argv[a], "--hysteresis") == 0) {
+      hysteresis = true;
+      margin = static_cast<float>(v);
+    } else if (std::strcmp(argv[a], "--split-margin") == 0) {
+      usage_ok = usage_ok && v >= 0.0 && v <= 4.0;
+      split_margin = v;
+    } else {
+      usage_ok = false;
+    }
+  }
+  if (!usage_ok) {
+    std::fprintf(stderr, "usage: ii_partitions SEED [--hysteresis MARGIN] [--split-margin M (0-4)]\n");
     return 2;
   }
   const std::uint64_t seed = std::strtoull(argv[1], nullptr, 10);
-  const bool hysteresis = argc == 4;
-  const float margin = hysteresis ? std::strtof(argv[3], nullptr) : 0.0f;
 
-  const host_sim::Scenario scenario = host_sim::load_scenario("ii_two_robots");
+  host_sim::Scenario scenario = host_sim::load_scenario("ii_two_robots");
+  scenario.method.split_margin = split_margin;
   host_sim::SimulatedSource sim(scenario, seed);
   const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);

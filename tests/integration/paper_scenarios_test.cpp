@@ -329,8 +329,8 @@ PartitionTrack track_ii(std::uint64_t seed, host_sim::MethodVariant variant,
   EXPECT_EQ(est.counters().samples, steps);
   // Samples after the change until the first one from which it stays right.
   return {last_wrong_free - 50000, last_wrong_rejoined - 100000,
-          static_cast<double>(free_right) / static_cast<double>(free_rows),
-          static_cast<double>(re_right) / static_cast<double>(re_rows)};
+          free_rows != 0 ? static_cast<double>(free_right) / static_cast<double>(free_rows) : 0.0,
+          re_rows != 0 ? static_cast<double>(re_right) / static_cast<double>(re_rows) : 0.0};
 }
 
 // What the robust similarity (SmoothedCorrelation + NullSimilarity threshold) achieves

@@ -159,9 +159,9 @@ TEST(TargetOptions, BadArgumentsAreRefusedByName) {
       {"i --samples 0", "option --samples: '0' is not a valid number"},
       {"i --learning-rate 0.00123456789", "--learning-rate '0.00123456789': give at most 7"},
       {"i --epsilon 1e-30", "--epsilon '1e-30'"},
-      {"i --split-margin 5", "--split-margin '5': give a number in [0, 4]"},
-      {"i --split-margin -1", "--split-margin '-1'"},
-      {"i --split-margin half", "--split-margin 'half'"},
+      {"i --split-margin 5", "--split-margin '5' is outside [0, 4]"},
+      {"i --split-margin -1", "--split-margin '-1' is outside [0, 4]"},
+      {"i --split-margin half", "--split-margin 'half': give at most 7"},
   };
   for (const auto& [line, message] : cases) {
     const Parsed p = parse(line);

@@ -18,8 +18,8 @@
 //                    (config.similarity_distances) SimilarityDistance: F-hat blended
 //                                                with the signals' correlation distance
 //                    (config.two_link_merges)    Clustering: a merge needs two links
-//                    (config.split_margin)       Clustering: a link inside a cluster
-//                                                is cut only clearly below epsilon
+//                    (config.split_margin)       Clustering: a lasting link is cut
+//                                                only clearly below epsilon
 //                    (config.zero_lag_distances) ZeroLagDistance: the signals' zero-lag
 //                                                correlation distance, where it makes
 //                                                the distances more like a map
@@ -92,7 +92,7 @@ class BodySchemaEstimator {
            IncrementalMap::required_bytes(c.sensor_count) +
            PowerIterationMds::required_bytes(c.sensor_count) +
            Clustering::required_bytes(c.sensor_count, c.event_capacity, c.two_link_merges,
-                                      c.split_margin > 0.0f) +
+                                      uses_split_margin(c)) +
            (c.similarity == Similarity::smoothed_curve
                 ? arena_bytes<std::byte>(sizeof(SmoothedCorrelation)) +
                       SmoothedCorrelation::required_bytes(c.sensor_count, c.max_lag)
@@ -120,6 +120,11 @@ class BodySchemaEstimator {
   }
   [[nodiscard]] static constexpr bool uses_null(const EstimatorConfig& c) {
     return c.similarity == Similarity::smoothed_curve && c.auto_epsilon;
+  }
+  /// The split margin acts only with the null pairs' threshold (it is counted in their
+  /// spread); without them split_margin is ignored and costs nothing.
+  [[nodiscard]] static constexpr bool uses_split_margin(const EstimatorConfig& c) {
+    return c.split_margin > 0.0f && uses_null(c);
   }
 
   /// Validates `config` and lays out state in `arena` (kArenaAlignment-aligned, at
@@ -202,13 +207,15 @@ class BodySchemaEstimator {
   [[nodiscard]] float epsilon() const {
     return null_ != nullptr && null_->ready() ? null_->threshold() : config_.epsilon;
   }
-  /// The threshold a link inside a reported cluster must stay above (split hysteresis,
-  /// config.split_margin): epsilon - split_margin sd of the null pool once the null
-  /// threshold is ready; epsilon otherwise.
+  /// The threshold a lasting link (1/lambda_s clustering updates in a row) must stay
+  /// above (split hysteresis, config.split_margin): epsilon - m sd of the null pool
+  /// once the null threshold is ready, m = min(split_margin, q), so never below the
+  /// pool's mean (the similarity of independent sensors); epsilon otherwise.
   [[nodiscard]] float keep_epsilon() const {
-    return null_ != nullptr && null_->ready()
-               ? null_->threshold() - config_.split_margin * null_->spread()
-               : config_.epsilon;
+    if (null_ == nullptr || !null_->ready()) return config_.epsilon;
+    const float q = null_->quantile();
+    const float m = config_.split_margin < q ? config_.split_margin : q;
+    return null_->threshold() - m * null_->spread();
   }
   /// Evaluates pair (i, j) now (after sync_all()), without touching F-hat (tests, tools).
   PairEstimate evaluate_now(std::size_t i, std::size_t j, std::span<float> r);

@@ -26,7 +26,7 @@
 // (docs/REPRODUCTION.md).
 //
 // Split hysteresis (beyond the paper; issue 7, EstimatorConfig::split_margin): a link
-// that has lasted `persistence` updates in a row (the estimator: one smoothing horizon
+// that has lasted `bridge_persistence` updates in a row (the estimator: one smoothing horizon
 // of the similarity, as for a lasting bridge) counts while R-hat exceeds a lower `keep`
 // threshold; a newer link needs epsilon. A body then splits only when its links fall
 // clearly below the threshold, not when the threshold (which the estimator derives
@@ -93,12 +93,13 @@ class Clustering {
   /// Returns the number of clusters.
   /// `sample` stamps the morphology events this update finds.
   std::size_t update(std::span<const float> similarity, float epsilon, std::uint64_t sample = 0) {
-    return update(similarity, epsilon, epsilon, sample);
+    return update_with_hysteresis(similarity, epsilon, epsilon, sample);
   }
   /// The same with split hysteresis (init with split_hysteresis): a link that has lasted
-  /// bridge_persistence updates counts while R-hat > keep (taken as epsilon if larger).
-  std::size_t update(std::span<const float> similarity, float epsilon, float keep,
-                     std::uint64_t sample);
+  /// bridge_persistence updates counts while R-hat > keep (a keep above epsilon acts as
+  /// epsilon).
+  std::size_t update_with_hysteresis(std::span<const float> similarity, float epsilon, float keep,
+                                     std::uint64_t sample);
 
   [[nodiscard]] std::span<const std::uint8_t> labels() const { return labels_; }
   [[nodiscard]] std::size_t cluster_count() const { return count_; }

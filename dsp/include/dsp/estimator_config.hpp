@@ -93,9 +93,11 @@ struct EstimatorConfig {
   /// Needs Similarity::smoothed_curve. The robust method sets it.
   bool zero_lag_distances = false;
   /// Split hysteresis of the clustering, in standard deviations of the null pool
-  /// (NullSimilarity::spread()): once the null threshold epsilon is ready, a link inside
-  /// a reported cluster is kept while R-hat > epsilon - split_margin sd (Clustering;
-  /// beyond the paper). 0: off. The robust method sets kSplitMargin. In [0, 4].
+  /// (NullSimilarity::spread()): once the null threshold epsilon is ready, a link that
+  /// has lasted 1/lambda_s clustering updates in a row is kept while R-hat > epsilon -
+  /// split_margin sd (Clustering; beyond the paper), never below the pool's mean. Acts
+  /// only with the null pairs (Similarity::smoothed_curve, auto_epsilon); ignored
+  /// otherwise. 0: off. The robust method sets kSplitMargin. In [0, 4].
   float split_margin = 0.0f;
   // (Fields ordered so the struct has as little padding as it can: it is copied into
   // every estimator, and the I-a microcontroller image counts its bytes. The 2 bytes of
@@ -116,8 +118,8 @@ inline constexpr std::uint8_t kStressSteps = 10;
 inline constexpr float kSplitMargin = 0.5f;
 
 /// Sets the fields a Method decides (similarity, tdoa, stress_iterations,
-/// exclude_noisy, similarity_distances, two_link_merges, zero_lag_distances) and leaves
-/// the rest.
+/// exclude_noisy, similarity_distances, two_link_merges, zero_lag_distances,
+/// split_margin) and leaves the rest.
 constexpr void apply_method(EstimatorConfig& c, Method m) {
   c.similarity = m == Method::paper ? Similarity::paper_mean : Similarity::smoothed_curve;
   c.tdoa = m == Method::paper ? TdoaRule::paper_argmax : TdoaRule::confident;

@@ -92,6 +92,8 @@ class NullSimilarity {
   /// sd of the pool (the threshold is its mean + q sd): the null statistic's own spread,
   /// the unit of the clustering's split margin (EstimatorConfig::split_margin).
   [[nodiscard]] float spread() const { return spread_; }
+  /// q = sqrt(2 ln P): the threshold is the pool's mean + q spread().
+  [[nodiscard]] float quantile() const { return quantile_; }
   /// S of null pair m (sensor m against sensor (m + 1) mod n, D + m (w + 2T) older).
   [[nodiscard]] float value(std::size_t m) const;
   [[nodiscard]] std::size_t pairs() const { return n_; }
