@@ -72,9 +72,6 @@ std::uint8_t Clustering::find(std::uint8_t x) {
 }
 
 bool Clustering::link(float s, std::size_t i, std::size_t j, float epsilon, float keep) {
-  if (link_age_.empty()) {
-    return s > epsilon;
-  }
   std::uint16_t& age = link_age_[j * (j - 1) / 2 + i];
   const bool on = s > epsilon || (age >= bridge_persistence_ && s > keep);
   age = !on ? std::uint16_t{0} : age == 0xFFFF ? age : static_cast<std::uint16_t>(age + 1U);

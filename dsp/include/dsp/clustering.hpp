@@ -128,7 +128,8 @@ class Clustering {
   /// bridges that would merge clusters of the previous partition.
   void build_links(std::span<const float> similarity, float epsilon, float keep);
   /// Whether pair i < j (similarity s) is a link of the graph now: above epsilon, or
-  /// above keep once it has lasted bridge_persistence updates; ages its link.
+  /// above keep once it has lasted bridge_persistence updates; ages its link (only
+  /// called when the link ages exist: two-link merges or split hysteresis).
   bool link(float s, std::size_t i, std::size_t j, float epsilon, float keep);
   void push_event(MorphologyEvent::Kind kind, std::uint8_t label, std::uint8_t parts,
                   std::uint64_t members, std::uint64_t sample);
