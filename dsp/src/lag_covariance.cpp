@@ -84,7 +84,8 @@ bool LagCovariance::init(const LagCovarianceConfig& config, Arena& arena) {
   if (kReferenceRing || config.window_cache) {
     reference_ring_ = arena.take<std::uint32_t>(2 * config.every * config.sensors);
   }
-  if (kReferenceRing) {
+  if (kReferenceRing && !config.window_cache) {
+    // (With the cache, reference_inv_sd() reads the ring's slot for t = u - T instead.)
     reference_inv_ = arena.take<float>(config.sensors);
   }
   if (config.window_cache) {
@@ -170,9 +171,12 @@ std::size_t LagCovariance::push(std::span<const std::uint16_t> codes) {
       newest_sq_sum_[k] += in * in - out * out;
     }
     // The inverse spreads in a loop of their own, which vectorises (as the reference's).
+    // (The spread is exact in Exact, so this is inverse_spread's float.)
+    const auto wd = static_cast<Exact>(window_);
     for (std::size_t k = 0; k < n; ++k) {
-      newest_inv_[k] = inverse_spread(w * newest_sq_sum_[k] -
-                                      std::int64_t{newest_sum_[k]} * newest_sum_[k]);
+      const auto sum = static_cast<Exact>(newest_sum_[k]);
+      newest_inv_[k] =
+          inverse_spread_of(wd * static_cast<Exact>(newest_sq_sum_[k]) - sum * sum);
     }
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t slot = 2 * ends * k + ring_head_;
@@ -406,8 +410,8 @@ void LagCovariance::catch_up_run(std::size_t first, std::size_t last, std::size_
         pack_reference_words(a, i + g, pending);
         packed[g] = a;
       }
-      // Aligned shifted rows cost about as much to build as they save on three pairs.
-      if (shifted_kernel_ != nullptr && !shifted_ready_ && last - first >= 4) {
+      // Aligned shifted rows pay on long runs only (kShiftedRun).
+      if (shifted_kernel_ != nullptr && !shifted_ready_ && last - first >= kShiftedRun) {
         shift_builder_(shifted_.data(), every_, shifted_stride(max_lag_),
                        partner_.packed.data());
         shifted_ready_ = true;

@@ -170,6 +170,10 @@ class LagCovariance {
   static constexpr std::size_t kCatchUpGroup = 4;
   /// Partner statistics slid forward in place (see prepare_partner) before a rebuild.
   static constexpr std::size_t kPartnerSlack = 4;
+  /// With the window cache, a run of at least this many pairs sharing a partner gets the
+  /// shifted rows (AVX-512); shorter runs read the partner's words unaligned, which
+  /// measured faster (docs/BENCHMARKS.md, session 9).
+  static constexpr std::size_t kShiftedRun = 8;
 
   /// Bytes the window cache adds (0 without it): the ring of window statistics and the
   /// shifted partner rows.
@@ -223,7 +227,9 @@ class LagCovariance {
     const std::size_t stride = lag_stride(c.max_lag);
     const std::size_t depth = history_length(c.window, c.max_lag, c.every);
     return cache_bytes(c) +
-           (kReferenceRing ? reference_ring_bytes(c) + arena_bytes<float>(c.sensors) : 0) +
+           (kReferenceRing ? reference_ring_bytes(c) : 0) +
+           // reference inverse spreads (the cache holds them already)
+           arena_bytes<float>(kReferenceRing && !c.window_cache ? c.sensors : 0) +
            SampleHistory::required_bytes(c.sensors, depth) +
            arena_bytes<std::int32_t>(pairs * stride) +              // lag sums
            arena_bytes<std::int64_t>(pairs) +                       // per-pair reference time
@@ -309,7 +315,7 @@ class LagCovariance {
   std::span<std::int64_t> synced_{};
   std::span<std::int32_t> reference_sum_{};     // per sensor: sum x over the window ending at t
   std::span<std::int32_t> reference_sq_sum_{};  // per sensor: sum x^2, same window
-  std::span<float> reference_inv_{};  // kReferenceRing: per sensor, 1 / sqrt(its spread)
+  std::span<float> reference_inv_{};  // kReferenceRing without the cache: 1 / sqrt(spread)
   std::span<std::int16_t> partner_raw_{};
   std::span<std::uint32_t> partner_packed_{};
   std::span<std::int32_t> partner_sums_{};
@@ -361,6 +367,7 @@ inline float LagCovariance::reference_inv_sd(std::size_t i, std::int64_t spread)
   if (kReferenceRing && !reference_inv_.empty()) {
     return reference_inv_[i];  // push() inverted every sensor's spread, a vector at a time
   }
+  // With the cache there is no reference_inv_: the ring has the same floats.
   if (!ring_inv_sd_.empty()) {
     // The reference window ends at t = u - T: ring slot head + T, already inverted.
     return ring_inv_sd_[2 * lag_count(max_lag_) * i + ring_head_ + max_lag_];
