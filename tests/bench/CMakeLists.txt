@@ -8,3 +8,13 @@ bodyschema_warnings(dsp_bench)
 add_test(NAME dsp_bench_smoke COMMAND dsp_bench --benchmark_min_time=0.01
   --benchmark_filter=BM_Incremental/0|BM_BatchEveryTen/0|BM_MdsUpdate/12)
 set_tests_properties(dsp_bench_smoke PROPERTIES LABELS "bench" TIMEOUT 300)
+
+# The numpy baseline (tools/numpy_baseline.py): its fast forms against its loop version.
+find_program(BODYSCHEMA_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(BODYSCHEMA_PYTHON3)
+  add_test(NAME numpy_baseline_check
+    COMMAND ${BODYSCHEMA_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/numpy_baseline.py --check)
+  set_tests_properties(numpy_baseline_check PROPERTIES LABELS "bench" TIMEOUT 120)
+else()
+  message(STATUS "numpy_baseline_check: no /usr/bin/python3, test not added")
+endif()
