@@ -403,7 +403,7 @@ def main():
     return 0
 
 
-# dsp_bench's shapes (tests/bench/dsp_bench.cpp, kShapes), by index.
+# dsp_bench's shapes (tests/bench/dsp_bench.cpp, kShapes), by index: keep the two in step.
 BENCH_SHAPES = [(12, 60, 90), (12, 80, 200), (20, 80, 120), (32, 60, 90), (64, 60, 90)]
 # The issue's reference (issue 2): numpy at n = 12 and n = 64, and the goals' ratios.
 ISSUE_US = {(12, 60, 90): (27.0, 50), (64, 60, 90): (710.0, 30)}
@@ -420,11 +420,14 @@ def side_by_side(binary, numpy_us):
     pattern = "BM_Incremental/(" + "|".join(str(k) for k in sorted(index.values())) + ")/[01]/0$"
     import tempfile
     with tempfile.NamedTemporaryFile(suffix=".json") as out:
-        subprocess.run([binary, f"--benchmark_filter={pattern}", "--benchmark_repetitions=3",
-                        "--benchmark_report_aggregates_only=true",
-                        f"--benchmark_out={out.name}", "--benchmark_out_format=json"],
-                       check=True, capture_output=True, text=True)
-        report = json.load(open(out.name))
+        run = subprocess.run([binary, f"--benchmark_filter={pattern}", "--benchmark_repetitions=3",
+                              "--benchmark_report_aggregates_only=true",
+                              f"--benchmark_out={out.name}", "--benchmark_out_format=json"],
+                             capture_output=True, text=True)
+        if run.returncode != 0:
+            sys.exit(f"{binary} failed (exit {run.returncode}):\n{run.stderr}")
+        with open(out.name) as f:
+            report = json.load(f)
     medians = {}
     for b in report["benchmarks"]:
         if b.get("aggregate_name") != "median":

@@ -144,10 +144,13 @@ INSTANTIATE_TEST_SUITE_P(
         Case{12, 60, 90, 10, 12, 4'000, 3},
         Case{12, 80, 200, 10, 12, 3'000, 37},
         Case{20, 80, 120, 10, 12, 2'000, 97},
-        // The window cache (partner statistics read from per-sensor rings, shifted rows).
+        // The window cache (partner statistics read from per-sensor rings). At n = 20 a
+        // slice's runs of pairs sharing a partner reach kShiftedRun, so the AVX-512
+        // shifted rows are built too; at n <= 12 they never are.
         Case{3, 8, 4, 3, 12, 200'000, 1, true},
         Case{5, 30, 10, 16, 10, 50'000, 1, true},
-        Case{12, 60, 90, 10, 12, 4'000, 3, true}),
+        Case{12, 60, 90, 10, 12, 4'000, 3, true},
+        Case{20, 80, 120, 10, 12, 2'000, 23, true}),
     [](const ::testing::TestParamInfo<Case>& info) {
       const Case& c = info.param;
       return "n" + std::to_string(c.sensors) + "_w" + std::to_string(c.window) + "_T" +

@@ -27,8 +27,10 @@
 // sample to a ring of the last 2T + 1 (one square root per sensor and sample, each slot
 // stored twice so the last 2T + 1 are always contiguous); prepare_partner() then points
 // the partner window there instead of recomputing 2T + 1 windows and square roots. On
-// AVX-512 hosts, a partner used by four or more pairs of a slice also gets K copies of
-// its samples shifted by 0 .. K - 1 words, so the kernel loads them aligned. With the
+// AVX-512 hosts, a partner used by kShiftedRun (8) or more pairs of a slice also gets K
+// copies of its samples shifted by 0 .. K - 1 words, so the kernel loads them aligned
+// (from n = 17 on at K = 10; below, no run is that long). The reference windows' inverse
+// spreads are read from the ring (the slot of t = u - T) instead of computed again. With the
 // cache push() packs each sensor's catch-up words once instead of once per pair (on
 // x86-64 it always does: kReferenceRing). Results are identical with and without it. On
 // the Cortex-M4F the cache's partner windows are not padded past 2T + 1, so its curve
@@ -37,13 +39,14 @@
 // Memory (bytes): history n (w + 2T + K) 2 + sums P Ls 4 + P 8 + partner scratch about
 // (w + 2T + K) 2 (not on the Cortex-M4F: kPartnerRaw) + (2T + K + 4) 4 + (Ls + 4) 16,
 // with P = n(n-1)/2 pairs and Ls = 2T+1 rounded up to 8 (the 4 extra slots let a partner
-// slide; kPartnerSlack); on x86-64 hosts also the reference ring, n 2K 4 + n 4
-// (kReferenceRing). The window cache adds cache_bytes(): on x86-64 n 2 (2T + 1) 16 (sums,
-// exact sums, inverse spreads, each slot twice) + K (2T + 16) 4 for the shifted rows
-// (77,504 B at n 12, w 60, T 90, K 10; 379,456 B at n 64).
+// slide; kPartnerSlack); on x86-64 hosts also the reference ring, n 2K 4, and without the
+// cache the reference inverse spreads, n 4 (kReferenceRing). The window cache adds
+// cache_bytes(): on x86-64 n 2 (2T + 1) 16 (sums, exact sums, inverse spreads, each slot
+// twice) + K (2T + 16) 4 for the shifted rows (77,504 B at n 12, w 60, T 90, K 10;
+// 379,456 B at n 64), less the n 4 of the reference inverse spreads it replaces.
 // required_bytes() is exact.
-// Cost: push O(n) (plus n square roots with the cache, and on x86-64 n more for the
-// reference inverse spreads); prepare_partner O(w + 2T + K)
+// Cost: push O(n) (plus n square roots: the newest windows' with the cache, on x86-64
+// the reference windows' without it); prepare_partner O(w + 2T + K)
 // (2T + 1 square roots without the cache); catch_up O((2T+1) K). Not interrupt-safe;
 // call from one thread.
 #pragma once
