@@ -10,6 +10,7 @@ add_library(bodyschema_dsp STATIC
   src/cross_correlation.cpp
   src/incremental_map.cpp
   src/smoothed_correlation.cpp
+  src/smoothed_kernels.cpp
   src/null_similarity.cpp
   src/path_completion.cpp
   src/confident_distance.cpp

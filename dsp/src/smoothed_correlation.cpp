@@ -1,5 +1,7 @@
 #include "dsp/smoothed_correlation.hpp"
 
+#include "smoothed_kernels.hpp"
+
 namespace bodyschema::dsp {
 
 bool SmoothedCorrelation::init(std::size_t sensors, std::size_t max_lag, float rate,
@@ -40,29 +42,11 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
   float* a = numerator_.data() + p * stride_;
   float* b = denominator_.data() + p * stride_;
   const float sd_i = 1.0f / reference_inv;
-  const float rate = rate_;
-  for (std::size_t l = 0; l < lags_; ++l) {
-    const float weight = sd_i * partner_sd_[l];
-    a[l] += rate * (weight * r[l] - a[l]);
-    b[l] += rate * (weight - b[l]);
-  }
-  // The highest interior local maximum of a / b (compared by cross-multiplication,
-  // b > 0 once folded). A curve that keeps rising to d = +-T has its maximum outside
-  // the lags searched: slowly varying independent signals do that, a delay does not,
-  // so the ends never count. Ties keep the lag nearest to d = 0, then the negative one.
-  const auto above = [&](std::size_t x, std::size_t y) { return a[x] * b[y] > a[y] * b[x]; };
-  const auto is_peak = [&](std::size_t l) {
-    return l > 0 && l + 1 < lags_ && !above(l - 1, l) && !above(l + 1, l);
-  };
-  std::size_t best = lags_;  // none yet
-  for (std::size_t delta = 0; delta < max_lag_; ++delta) {
-    for (const std::size_t l : {max_lag_ - delta, max_lag_ + delta}) {
-      if (is_peak(l) && (best == lags_ || above(l, best))) {
-        best = l;
-      }
-      if (delta == 0) break;
-    }
-  }
+  // A, B and the peak of A / B: detail::smoothed_scalar is the definition (the highest
+  // interior local maximum, scanned outward from d = 0); the kernel is its fastest
+  // bit-identical variant.
+  const std::size_t best = detail::smoothed_kernel()(a, b, r.data(), partner_sd_.data(), sd_i,
+                                                     rate_, lags_, max_lag_);
   if (best == lags_) {
     similarity_[p] = 0.0f;  // monotone over the whole range: no delay seen
     peak_lag_[p] = 0;

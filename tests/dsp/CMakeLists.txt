@@ -18,6 +18,8 @@ bodyschema_test(body_schema_estimator_test SOURCES body_schema_estimator_test.cp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(smoothed_correlation_test SOURCES smoothed_correlation_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
+bodyschema_test(smoothed_kernels_test SOURCES smoothed_kernels_test.cpp
+  LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(confident_distance_test SOURCES confident_distance_test.cpp
   LABELS "unit;dsp" LIBS bodyschema::dsp)
 bodyschema_test(path_completion_test SOURCES path_completion_test.cpp
