@@ -1,8 +1,15 @@
 #include "dsp/confident_distance.hpp"
 
+#include "peak_kernels.hpp"
+
 #include <cmath>
 
 #include <cstddef>
+#include <cstdint>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace bodyschema::dsp {
 
@@ -91,9 +98,29 @@ void scan_side(std::span<const float> r, std::size_t best, bool right, float dip
   }
 }
 
+// Where the chosen peak sits: interior or not, and its sub-sample offset (a parabola
+// through it and its neighbours).
+void finish(std::span<const float> r, PeakAssessment& out) {
+  const std::size_t n = r.size();
+  const std::size_t l = out.index;
+  out.interior = l > 0 && l + 1 < n;
+  if (out.interior) {
+    const float a = r[l - 1];
+    const float b = r[l];
+    const float c = r[l + 1];
+    const float curvature = a - 2.0f * b + c;
+    if (curvature < 0.0f) {
+      float offset = 0.5f * (a - c) / curvature;
+      offset = offset > 0.5f ? 0.5f : (offset < -0.5f ? -0.5f : offset);
+      out.offset_lags = offset;
+    }
+  }
+}
+
 }  // namespace
 
-PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip, float ratio) {
+PeakAssessment detail::assess_peak_scalar(std::span<const float> r, std::size_t best, float dip,
+                                          float ratio) {
   PeakAssessment out;
   const std::size_t n = r.size();
   out.index = best;
@@ -117,20 +144,157 @@ PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip
     scan_side(r, best, false, dip, floor, out);
     scan_side(r, best, true, dip, floor, out);
   }
-  const std::size_t l = out.index;
-  out.interior = l > 0 && l + 1 < n;
-  if (out.interior) {
-    const float a = r[l - 1];
-    const float b = r[l];
-    const float c = r[l + 1];
-    const float curvature = a - 2.0f * b + c;
-    if (curvature < 0.0f) {
-      float offset = 0.5f * (a - c) / curvature;
-      offset = offset > 0.5f ? 0.5f : (offset < -0.5f ? -0.5f : offset);
-      out.offset_lags = offset;
+  finish(r, out);
+  return out;
+}
+
+namespace {
+
+#if defined(__x86_64__)
+constexpr std::size_t kMaxCurve = lag_count(kMaxLag);
+constexpr std::size_t kCurveWords = (kMaxCurve + 63) / 64;
+
+inline bool bit(const std::uint64_t* bits, std::size_t l) {
+  return ((bits[l / 64] >> (l % 64)) & 1U) != 0;
+}
+
+// The scalar variant's rule without its branchy walks: which lags reach the floor as a
+// bit set (8 lags a compare), the lobe and the count from it, the valleys as running
+// minima, and the secondary peaks' four tests 8 lags at a time. The peak chosen is the
+// least (|m - centre|, m) over the maximum and the secondary peaks, which is what the
+// scalar walk keeps whatever the order it meets them in. Curves longer than 2 kMaxLag + 1
+// or shorter than 16 lags go to the scalar variant.
+__attribute__((target("avx2"))) PeakAssessment assess_peak_avx2(std::span<const float> r,
+                                                                std::size_t best, float dip,
+                                                                float ratio) {
+  const std::size_t n = r.size();
+  if (n < 16 || n > kMaxCurve || best >= n) {
+    return detail::assess_peak_scalar(r, best, dip, ratio);
+  }
+  PeakAssessment out;
+  out.index = best;
+  out.value = r[best];
+  const float* v = r.data();
+  const float floor = v[best] > 0.0f ? ratio * v[best] : v[best];
+  const __m256 f = _mm256_set1_ps(floor);
+  std::uint64_t ge[kCurveWords] = {};
+  const std::size_t words = (n + 63) / 64;
+  {
+    // Whole words in a register (8 compares each), then the tail lag by lag.
+    std::size_t l = 0;
+    for (; l + 64 <= n; l += 64) {
+      std::uint64_t word = 0;
+      for (std::size_t k = 0; k < 64; k += 8) {
+        word |= static_cast<std::uint64_t>(_mm256_movemask_ps(
+                    _mm256_cmp_ps(_mm256_loadu_ps(v + l + k), f, _CMP_GE_OQ)))
+                << k;
+      }
+      ge[l / 64] = word;
+    }
+    for (; l < n; ++l) {
+      if (v[l] >= floor) ge[l / 64] |= std::uint64_t{1} << (l % 64);
     }
   }
+  std::size_t lo = best;
+  while (lo > 0 && bit(ge, lo - 1)) --lo;
+  std::size_t hi = best;
+  while (hi + 1 < n && bit(ge, hi + 1)) ++hi;
+  std::size_t reaching = 0;
+  for (std::size_t w = 0; w < words; ++w) {
+    reaching += static_cast<std::size_t>(__builtin_popcountll(ge[w]));
+  }
+  for (std::size_t l = lo; l <= hi; ++l) reaching -= bit(ge, l) ? 1U : 0U;
+  if (reaching != 0 || !(v[best] - floor < dip)) {
+    // valley[m]: the least R from best to m, both included (the scalar walk's valley
+    // when it considers m).
+    float valley[kMaxCurve];
+    float low = v[best];
+    valley[best] = low;
+    for (std::size_t m = best; m-- > 0;) {
+      low = v[m] < low ? v[m] : low;
+      valley[m] = low;
+    }
+    low = v[best];
+    for (std::size_t m = best + 1; m < n; ++m) {
+      low = v[m] < low ? v[m] : low;
+      valley[m] = low;
+    }
+    // Secondary peaks: m in [1, n - 2], m != best, R(m) >= floor, R(m) >= R(m - 1),
+    // R(m) > R(m + 1), R(m) - valley(m) >= dip.
+    const __m256 d = _mm256_set1_ps(dip);
+    std::uint64_t peaks[kCurveWords] = {};
+    std::size_t m = 1;
+    std::uint64_t word = 0;  // peaks[m / 64] being filled (m % 64 is 1 + 8 k here)
+    for (; m + 8 <= n - 1; m += 8) {
+      const __m256 here = _mm256_loadu_ps(v + m);
+      const __m256 above_floor = _mm256_cmp_ps(here, f, _CMP_GE_OQ);
+      const __m256 not_below_left = _mm256_cmp_ps(here, _mm256_loadu_ps(v + m - 1), _CMP_GE_OQ);
+      const __m256 above_right = _mm256_cmp_ps(here, _mm256_loadu_ps(v + m + 1), _CMP_GT_OQ);
+      const __m256 deep = _mm256_cmp_ps(_mm256_sub_ps(here, _mm256_loadu_ps(valley + m)), d,
+                                        _CMP_GE_OQ);
+      const auto bits = static_cast<std::uint64_t>(_mm256_movemask_ps(_mm256_and_ps(
+          _mm256_and_ps(above_floor, not_below_left), _mm256_and_ps(above_right, deep))));
+      word |= bits << (m % 64);
+      if (m % 64 > 56) {  // the last block of a word spills into the next one
+        peaks[m / 64] = word;
+        word = bits >> (64 - m % 64);
+      }
+    }
+    peaks[m / 64] |= word;
+    for (; m + 1 < n; ++m) {
+      const float x = v[m];
+      if (x >= floor && x >= v[m - 1] && x > v[m + 1] && x - valley[m] >= dip) {
+        peaks[m / 64] |= std::uint64_t{1} << (m % 64);
+      }
+    }
+    peaks[best / 64] &= ~(std::uint64_t{1} << (best % 64));
+    const std::size_t centre = n / 2;
+    std::size_t chosen = best;
+    std::size_t chosen_distance = distance_from_zero(best, centre);
+    for (std::size_t w = 0; w < words; ++w) {
+      for (std::uint64_t bitsw = peaks[w]; bitsw != 0; bitsw &= bitsw - 1U) {
+        const std::size_t p = w * 64 + static_cast<std::size_t>(__builtin_ctzll(bitsw));
+        out.ambiguous = true;
+        const std::size_t dp = distance_from_zero(p, centre);
+        if (dp < chosen_distance || (dp == chosen_distance && p < chosen)) {
+          chosen = p;
+          chosen_distance = dp;
+        }
+      }
+    }
+    out.index = chosen;
+    out.value = v[chosen];
+  }
+  finish(r, out);
   return out;
+}
+#endif
+
+using PeakKernel = PeakAssessment (*)(std::span<const float>, std::size_t, float, float);
+
+PeakKernel peak_kernel() {
+#if defined(__x86_64__)
+  static const PeakKernel kernel = detail::detected_isa() >= detail::Isa::avx2
+                                       ? assess_peak_avx2
+                                       : detail::assess_peak_scalar;
+  return kernel;
+#else
+  return detail::assess_peak_scalar;
+#endif
+}
+
+}  // namespace
+
+PeakAssessment assess_peak(std::span<const float> r, std::size_t best, float dip, float ratio) {
+  return peak_kernel()(r, best, dip, ratio);
+}
+
+PeakAssessment detail::assess_peak_avx2_for_test(std::span<const float> r, std::size_t best,
+                                                 float dip, float ratio) {
+#if defined(__x86_64__)
+  if (detail::detected_isa() >= detail::Isa::avx2) return assess_peak_avx2(r, best, dip, ratio);
+#endif
+  return detail::assess_peak_scalar(r, best, dip, ratio);
 }
 
 ConfidentTdoa confident_tdoa(std::span<const float> r, std::size_t max_lag, std::int16_t tdoa,

@@ -2,8 +2,11 @@
 // confidence, the weighted distance, its censoring (a body larger than T) and its
 // completion through the graph (MDS-MAP).
 #include "dsp/confident_distance.hpp"
+#include "../../dsp/src/peak_kernels.hpp"
 
 #include <gtest/gtest.h>
+
+#include <cstring>
 
 #include <algorithm>
 #include <array>
@@ -136,6 +139,56 @@ TEST(AssessPeak, AgreesWithTheDefinitionOnRandomCurves) {
       EXPECT_LT(ambiguous, 2900) << lags;
     }
   }
+}
+
+// The AVX2 variant (x86-64) against the scalar definition, every field bit for bit, on
+// smooth curves, quantised ones (plateaus and exact ties) and constant ones, at the lags
+// of the scenarios and at the largest T.
+TEST(AssessPeak, TheVectorVariantIsTheScalarOneBitForBit) {
+  if (detail::detected_isa() < detail::Isa::avx2) {
+    GTEST_SKIP() << "this processor has no AVX2: only the scalar assess_peak runs";
+  }
+  std::uint64_t state = 777;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  int ambiguous = 0, moved = 0;
+  for (const std::size_t lags : {16U, 17U, 63U, 64U, 65U, 121U, 181U, 241U, 401U, 2049U}) {
+    for (int trial = 0; trial < 600; ++trial) {
+      std::vector<float> r(lags);
+      double x = 0.0, v = 0.0;
+      const double period = (3.0 + 0.3 * static_cast<double>(lags)) * (0.05 + uniform());
+      const double mix = uniform();
+      const int levels = trial % 3 == 0 ? 3 + trial % 7 : 0;  // quantised: plateaus, ties
+      for (std::size_t l = 0; l < lags; ++l) {
+        v = 0.8 * v + (uniform() - 0.5) * 0.2;
+        x += v;
+        const double wave = std::cos(6.283185307 * static_cast<double>(l) / period);
+        double y = mix * wave + (1.0 - mix) * std::tanh(x);
+        if (levels > 0) y = std::round(y * levels) / levels;
+        r[l] = trial % 50 == 7 ? 0.25f : static_cast<float>(y);  // some constant curves
+      }
+      const std::size_t best = argmax(r);
+      for (const float ratio : {kAmbiguityRatio, 0.8f, 0.5f}) {
+        for (const float dip : {kAmbiguityDip, 0.0f, 0.3f}) {
+          const PeakAssessment a = detail::assess_peak_avx2_for_test(r, best, dip, ratio);
+          const PeakAssessment b = detail::assess_peak_scalar(r, best, dip, ratio);
+          ASSERT_EQ(a.ambiguous, b.ambiguous) << lags << " " << trial;
+          ASSERT_EQ(a.index, b.index) << lags << " " << trial;
+          ASSERT_EQ(a.interior, b.interior) << lags << " " << trial;
+          ASSERT_EQ(std::memcmp(&a.value, &b.value, sizeof(float)), 0) << lags << " " << trial;
+          ASSERT_EQ(std::memcmp(&a.offset_lags, &b.offset_lags, sizeof(float)), 0)
+              << lags << " " << trial;
+          ambiguous += a.ambiguous ? 1 : 0;
+          moved += a.index != best ? 1 : 0;
+        }
+      }
+    }
+  }
+  // Both outcomes, and peaks other than the maximum chosen, were exercised.
+  EXPECT_GT(ambiguous, 1000);
+  EXPECT_GT(moved, 500);
 }
 
 TEST(AssessPeak, BadInputGivesNoEvidence) {
