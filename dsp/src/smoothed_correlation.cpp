@@ -45,8 +45,12 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
   // A, B and the peak of A / B: detail::smoothed_scalar is the definition (the highest
   // interior local maximum, scanned outward from d = 0); the kernel is its fastest
   // bit-identical variant.
-  const std::size_t best = detail::smoothed_kernel()(a, b, r.data(), partner_sd_.data(), sd_i,
-                                                     rate_, lags_, max_lag_);
+#if defined(__x86_64__)
+  const detail::SmoothedKernel kernel = detail::smoothed_kernel();
+#else
+  constexpr detail::SmoothedKernel kernel = detail::smoothed_scalar;  // a direct call
+#endif
+  const std::size_t best = kernel(a, b, r.data(), partner_sd_.data(), sd_i, rate_, lags_, max_lag_);
   if (best == lags_) {
     similarity_[p] = 0.0f;  // monotone over the whole range: no delay seen
     peak_lag_[p] = 0;

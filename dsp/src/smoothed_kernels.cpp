@@ -77,6 +77,9 @@ __attribute__((target("avx2"))) std::size_t smoothed_avx2(float* a, float* b, co
                                                           const float* partner_sd, float sd_i,
                                                           float rate, std::size_t lags,
                                                           std::size_t max_lag) {
+  if (lags > lag_count(kMaxLag)) {  // the bit set below holds 2 kMaxLag + 1 lags
+    return smoothed_scalar(a, b, r, partner_sd, sd_i, rate, lags, max_lag);
+  }
   const __m256 sd = _mm256_set1_ps(sd_i);
   const __m256 k = _mm256_set1_ps(rate);
   std::size_t l = 0;

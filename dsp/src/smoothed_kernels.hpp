@@ -14,9 +14,11 @@
 // vector at a time. Every variant gives bit-identical A, B and peak lag; which one runs is
 // chosen once, at run time on x86-64 (the Cortex-M4F and other targets: the scalar one).
 //
-// Cost: O(2T + 1) per pair evaluation: 4 float operations a lag for A and B, 4 products
-// and 2 comparisons a lag for the local maxima, one cross-multiplied comparison a local
-// maximum for the scan. Memory: none (a bit set of 2T + 1 bits on the stack).
+// Cost: O(2T + 1) per pair evaluation: 8 float operations a lag for A and B (the weight
+// 1, A 4, B 3), 4 products and 2 comparisons a lag for the local maxima, one
+// cross-multiplied comparison a local maximum for the scan. Memory: none (the AVX2
+// variant keeps a bit set of 2 kMaxLag + 1 bits, 264 B, on the stack; longer curves,
+// which validate() rejects, would go to the scalar variant).
 #pragma once
 
 #include <cstddef>

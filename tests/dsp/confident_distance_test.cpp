@@ -154,7 +154,7 @@ TEST(AssessPeak, TheVectorVariantIsTheScalarOneBitForBit) {
     return static_cast<double>(state >> 11) / 9007199254740992.0;
   };
   int ambiguous = 0, moved = 0;
-  for (const std::size_t lags : {16U, 17U, 63U, 64U, 65U, 121U, 181U, 241U, 401U, 2049U}) {
+  for (const std::size_t lags : {16U, 17U, 63U, 64U, 65U, 66U, 72U, 121U, 181U, 241U, 401U, 2049U}) {
     for (int trial = 0; trial < 600; ++trial) {
       std::vector<float> r(lags);
       double x = 0.0, v = 0.0;
@@ -168,20 +168,31 @@ TEST(AssessPeak, TheVectorVariantIsTheScalarOneBitForBit) {
         double y = mix * wave + (1.0 - mix) * std::tanh(x);
         if (levels > 0) y = std::round(y * levels) / levels;
         r[l] = trial % 50 == 7 ? 0.25f : static_cast<float>(y);  // some constant curves
+        if (trial % 5 == 1) r[l] -= 1.5f;                        // all below zero
+        if (trial % 50 == 11) r[l] = l % 3 == 0 ? -0.0f : 0.0f;  // zeros of both signs
       }
-      const std::size_t best = argmax(r);
-      for (const float ratio : {kAmbiguityRatio, 0.8f, 0.5f}) {
-        for (const float dip : {kAmbiguityDip, 0.0f, 0.3f}) {
-          const PeakAssessment a = detail::assess_peak_avx2_for_test(r, best, dip, ratio);
-          const PeakAssessment b = detail::assess_peak_scalar(r, best, dip, ratio);
-          ASSERT_EQ(a.ambiguous, b.ambiguous) << lags << " " << trial;
-          ASSERT_EQ(a.index, b.index) << lags << " " << trial;
-          ASSERT_EQ(a.interior, b.interior) << lags << " " << trial;
-          ASSERT_EQ(std::memcmp(&a.value, &b.value, sizeof(float)), 0) << lags << " " << trial;
-          ASSERT_EQ(std::memcmp(&a.offset_lags, &b.offset_lags, sizeof(float)), 0)
-              << lags << " " << trial;
-          ambiguous += a.ambiguous ? 1 : 0;
-          moved += a.index != best ? 1 : 0;
+      // The first maximum; the maximum nearest the centre (the estimator's tie rule); the
+      // ends; and a lag that is not the maximum.
+      std::size_t nearest = argmax(r);
+      for (std::size_t l = 0; l < lags; ++l) {
+        const auto dist = [&](std::size_t x) { return x > lags / 2 ? x - lags / 2 : lags / 2 - x; };
+        if (r[l] == r[nearest] && dist(l) < dist(nearest)) nearest = l;
+      }
+      const std::size_t bests[] = {argmax(r), nearest, 0, lags - 1, (lags / 3 + trial) % lags};
+      for (const std::size_t best : bests) {
+        for (const float ratio : {kAmbiguityRatio, 0.8f, 0.5f}) {
+          for (const float dip : {kAmbiguityDip, 0.0f, 0.3f}) {
+            const PeakAssessment a = detail::assess_peak_avx2_for_test(r, best, dip, ratio);
+            const PeakAssessment b = detail::assess_peak_scalar(r, best, dip, ratio);
+            ASSERT_EQ(a.ambiguous, b.ambiguous) << lags << " " << trial << " " << best;
+            ASSERT_EQ(a.index, b.index) << lags << " " << trial << " " << best;
+            ASSERT_EQ(a.interior, b.interior) << lags << " " << trial << " " << best;
+            ASSERT_EQ(std::memcmp(&a.value, &b.value, sizeof(float)), 0) << lags << " " << trial;
+            ASSERT_EQ(std::memcmp(&a.offset_lags, &b.offset_lags, sizeof(float)), 0)
+                << lags << " " << trial;
+            ambiguous += a.ambiguous ? 1 : 0;
+            moved += a.index != best ? 1 : 0;
+          }
         }
       }
     }

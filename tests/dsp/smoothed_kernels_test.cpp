@@ -27,7 +27,10 @@ struct Input {
   float sd_i = 1.0f;
 };
 
-Input make_input(std::mt19937& rng, std::size_t lags, int levels) {
+// `flat_runs`: the partner's spread is 0 (a flat window: prepare_partner's sd 0) in runs
+// around the bit-set word boundaries, so A = B = 0 there and every comparison ties; and
+// some R are -0.
+Input make_input(std::mt19937& rng, std::size_t lags, int levels, bool flat_runs = false) {
   Input in;
   in.r.resize(lags);
   in.partner_sd.resize(lags);
@@ -37,6 +40,11 @@ Input make_input(std::mt19937& rng, std::size_t lags, int levels) {
   for (std::size_t l = 0; l < lags; ++l) {
     in.r[l] = levels > 0 ? static_cast<float>(level(rng)) / static_cast<float>(levels) : unit(rng);
     in.partner_sd[l] = levels > 0 ? 1000.0f : spread(rng);
+    if (flat_runs) {
+      const std::size_t k = l % 64;
+      if (k <= 2 || k >= 62 || l % 17 == 5) in.partner_sd[l] = 0.0f;
+      if (l % 13 == 0) in.r[l] = -0.0f;
+    }
   }
   in.sd_i = levels > 0 ? 2.0f : spread(rng);
   return in;
@@ -55,7 +63,7 @@ std::vector<Isa> variants() {
 // Folds `folds` evaluations into a fresh state with the scalar kernel and with `isa`'s,
 // and requires the same bits after every fold.
 void expect_same(Isa isa, std::size_t max_lag, int levels, std::size_t folds,
-                 std::uint32_t seed, const char* what) {
+                 std::uint32_t seed, const char* what, bool flat_runs = false) {
   const std::size_t lags = lag_count(max_lag);
   const SmoothedKernel kernel = smoothed_kernel_for(isa);
   ASSERT_NE(kernel, nullptr);
@@ -64,7 +72,7 @@ void expect_same(Isa isa, std::size_t max_lag, int levels, std::size_t folds,
   State v = s;
   const float rate = 0.003f;
   for (std::size_t f = 0; f < folds; ++f) {
-    const Input in = make_input(rng, lags, levels);
+    const Input in = make_input(rng, lags, levels, flat_runs);
     const std::size_t want = smoothed_scalar(s.a.data(), s.b.data(), in.r.data(),
                                              in.partner_sd.data(), in.sd_i, rate, lags, max_lag);
     const std::size_t got = kernel(v.a.data(), v.b.data(), in.r.data(), in.partner_sd.data(),
@@ -91,6 +99,9 @@ TEST(SmoothedKernels, EveryVariantMatchesTheScalarOne) {
       // Two and three levels: plateaus everywhere, exact ties of A(x) B(y) and A(y) B(x).
       expect_same(isa, t, 2, 40, 23U + static_cast<std::uint32_t>(t), "two levels");
       expect_same(isa, t, 3, 40, 37U + static_cast<std::uint32_t>(t), "three levels");
+      // Flat partner windows in runs across the word boundaries (A = B = 0), and -0.
+      expect_same(isa, t, 0, 40, 41U + static_cast<std::uint32_t>(t), "flat runs", true);
+      expect_same(isa, t, 2, 40, 43U + static_cast<std::uint32_t>(t), "flat runs, levels", true);
     }
   }
 }

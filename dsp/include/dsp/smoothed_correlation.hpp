@@ -27,7 +27,7 @@
 // scratch row and one float per pair (I-a: n 12, T 90: 97,152 B; II: n 24, T 120:
 // 547,232 B; n 64, T 90: 2.97 MB) -- too much for the 64 KiB I-a microcontroller
 // image, which keeps the paper's method (docs/FIRMWARE.md).
-// Cost per pair evaluation: O(2T+1): about 10 float operations per lag for the fold
+// Cost per pair evaluation: O(2T+1): about 14 float operations per lag for the fold
 // and the local maxima, plus one comparison per local maximum (dsp/src/
 // smoothed_kernels.hpp: the scalar definition and its bit-identical AVX2 variant,
 // chosen at run time); one division per lag of a partner per reference instant (the
