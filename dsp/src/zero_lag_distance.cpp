@@ -174,14 +174,26 @@ float ZeroLagDistance::strain(std::size_t s, float w, bool keep_map) {
     orthonormalise(q, stride, m, p);
   }
   const auto multiply = [&]() {  // y = B q
+    // Each y[r] is 0 plus B[j][r] q[j] for j = 0, 1, ... in that order; 8 rows at a time
+    // in locals (registers: the compiler kept y in memory, a store-to-load chain per j),
+    // the remaining rows one by one.
     for (std::size_t c = 0; c < p; ++c) {
       float* yc = y + c * stride;
       const float* qc = q + c * stride;
-      for (std::size_t r = 0; r < m; ++r) yc[r] = 0.0f;
-      for (std::size_t j = 0; j < m; ++j) {
-        const float qj = qc[j];
-        const float* bj = b_.data() + j * m;  // row j = column j
-        for (std::size_t r = 0; r < m; ++r) yc[r] += bj[r] * qj;
+      std::size_t r0 = 0;
+      for (; r0 + 8 <= m; r0 += 8) {
+        float acc[8] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+        for (std::size_t j = 0; j < m; ++j) {
+          const float qj = qc[j];
+          const float* bj = b_.data() + j * m + r0;  // row j = column j
+          for (std::size_t e = 0; e < 8; ++e) acc[e] += bj[e] * qj;
+        }
+        for (std::size_t e = 0; e < 8; ++e) yc[r0 + e] = acc[e];
+      }
+      for (; r0 < m; ++r0) {
+        float acc = 0.0f;
+        for (std::size_t j = 0; j < m; ++j) acc += b_[j * m + r0] * qc[j];
+        yc[r0] = acc;
       }
     }
   };
