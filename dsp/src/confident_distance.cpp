@@ -1,5 +1,6 @@
 #include "dsp/confident_distance.hpp"
 
+#include "bit_blocks.hpp"
 #include "peak_kernels.hpp"
 
 #include <cmath>
@@ -180,17 +181,13 @@ __attribute__((target("avx2"))) PeakAssessment assess_peak_avx2(std::span<const 
   std::uint64_t ge[kCurveWords] = {};
   const std::size_t words = (n + 63) / 64;
   {
-    // Whole words in a register (8 compares each), then the tail lag by lag.
     std::size_t l = 0;
-    for (; l + 64 <= n; l += 64) {
-      std::uint64_t word = 0;
-      for (std::size_t k = 0; k < 64; k += 8) {
-        word |= static_cast<std::uint64_t>(_mm256_movemask_ps(
-                    _mm256_cmp_ps(_mm256_loadu_ps(v + l + k), f, _CMP_GE_OQ)))
-                << k;
-      }
-      ge[l / 64] = word;
+    detail::BlockBits blocks(ge);
+    for (; l + 8 <= n; l += 8) {
+      blocks.add(l, static_cast<std::uint64_t>(_mm256_movemask_ps(
+                        _mm256_cmp_ps(_mm256_loadu_ps(v + l), f, _CMP_GE_OQ))));
     }
+    blocks.finish(l);
     for (; l < n; ++l) {
       if (v[l] >= floor) ge[l / 64] |= std::uint64_t{1} << (l % 64);
     }
@@ -224,7 +221,7 @@ __attribute__((target("avx2"))) PeakAssessment assess_peak_avx2(std::span<const 
     const __m256 d = _mm256_set1_ps(dip);
     std::uint64_t peaks[kCurveWords] = {};
     std::size_t m = 1;
-    std::uint64_t word = 0;  // peaks[m / 64] being filled (m % 64 is 1 + 8 k here)
+    detail::BlockBits blocks(peaks);
     for (; m + 8 <= n - 1; m += 8) {
       const __m256 here = _mm256_loadu_ps(v + m);
       const __m256 above_floor = _mm256_cmp_ps(here, f, _CMP_GE_OQ);
@@ -234,13 +231,9 @@ __attribute__((target("avx2"))) PeakAssessment assess_peak_avx2(std::span<const 
                                         _CMP_GE_OQ);
       const auto bits = static_cast<std::uint64_t>(_mm256_movemask_ps(_mm256_and_ps(
           _mm256_and_ps(above_floor, not_below_left), _mm256_and_ps(above_right, deep))));
-      word |= bits << (m % 64);
-      if (m % 64 > 56) {  // the last block of a word spills into the next one
-        peaks[m / 64] = word;
-        word = bits >> (64 - m % 64);
-      }
+      blocks.add(m, bits);
     }
-    peaks[m / 64] |= word;
+    blocks.finish(m);
     for (; m + 1 < n; ++m) {
       const float x = v[m];
       if (x >= floor && x >= v[m - 1] && x > v[m + 1] && x - valley[m] >= dip) {

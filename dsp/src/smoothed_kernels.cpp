@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <initializer_list>
 
+#include "bit_blocks.hpp"
 #include "dsp/estimator_config.hpp"
 
 #if defined(__x86_64__)
@@ -107,7 +108,7 @@ __attribute__((target("avx2"))) std::size_t smoothed_avx2(float* a, float* b, co
     if (shift > 56 && word + 1 < kPeakWords) bits[word + 1] |= std::uint64_t{mask} >> (64 - shift);
   };
   l = 1;
-  std::uint64_t word = 0;  // bits[l / 64] being filled (l % 64 is 1 + 8 k here)
+  BlockBits blocks(bits);
   for (; l + 8 <= lags - 1; l += 8) {
     const __m256 a_before = _mm256_loadu_ps(a + l - 1);
     const __m256 a_here = _mm256_loadu_ps(a + l);
@@ -121,14 +122,9 @@ __attribute__((target("avx2"))) std::size_t smoothed_avx2(float* a, float* b, co
                                              _mm256_mul_ps(a_here, b_after), _CMP_GT_OQ);
     const auto either = static_cast<std::uint32_t>(
         _mm256_movemask_ps(_mm256_or_ps(before_above, after_above)));
-    const std::uint64_t found = ~either & 0xFFU;
-    word |= found << (l % 64);
-    if (l % 64 > 56) {  // the last block of a word spills into the next one
-      bits[l / 64] = word;
-      word = found >> (64 - l % 64);
-    }
+    blocks.add(l, ~either & 0xFFU);
   }
-  bits[l / 64] |= word;
+  blocks.finish(l);
   for (; l + 1 < lags; ++l) {
     if (!(a[l - 1] * b[l] > a[l] * b[l - 1]) && !(a[l + 1] * b[l] > a[l] * b[l + 1])) {
       set(l, 1U);
