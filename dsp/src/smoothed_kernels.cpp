@@ -88,8 +88,8 @@ __attribute__((target("avx2"))) std::size_t smoothed_avx2(float* a, float* b, co
     const __m256 weight = _mm256_mul_ps(sd, _mm256_loadu_ps(partner_sd + l));
     const __m256 av = _mm256_loadu_ps(a + l);
     const __m256 bv = _mm256_loadu_ps(b + l);
-    _mm256_storeu_ps(a + l, _mm256_add_ps(av, _mm256_mul_ps(k, _mm256_sub_ps(
-                                                                  _mm256_mul_ps(weight, _mm256_loadu_ps(r + l)), av))));
+    const __m256 weighted = _mm256_mul_ps(weight, _mm256_loadu_ps(r + l));
+    _mm256_storeu_ps(a + l, _mm256_add_ps(av, _mm256_mul_ps(k, _mm256_sub_ps(weighted, av))));
     _mm256_storeu_ps(b + l, _mm256_add_ps(bv, _mm256_mul_ps(k, _mm256_sub_ps(weight, bv))));
   }
   for (; l < lags; ++l) {
@@ -101,12 +101,6 @@ __attribute__((target("avx2"))) std::size_t smoothed_avx2(float* a, float* b, co
 
   // Candidates l in [1, lags - 2]: neither neighbour above l.
   std::uint64_t bits[kPeakWords] = {};
-  const auto set = [&bits](std::size_t at, std::uint32_t mask) {
-    const std::size_t word = at / 64;
-    const std::size_t shift = at % 64;
-    bits[word] |= std::uint64_t{mask} << shift;
-    if (shift > 56 && word + 1 < kPeakWords) bits[word + 1] |= std::uint64_t{mask} >> (64 - shift);
-  };
   l = 1;
   BlockBits blocks(bits);
   for (; l + 8 <= lags - 1; l += 8) {
@@ -127,7 +121,7 @@ __attribute__((target("avx2"))) std::size_t smoothed_avx2(float* a, float* b, co
   blocks.finish(l);
   for (; l + 1 < lags; ++l) {
     if (!(a[l - 1] * b[l] > a[l] * b[l - 1]) && !(a[l + 1] * b[l] > a[l] * b[l + 1])) {
-      set(l, 1U);
+      bits[l / 64] |= std::uint64_t{1} << (l % 64);
     }
   }
 
