@@ -85,9 +85,13 @@ if [[ -z "$root" ]]; then
     root=/dev/shm
   fi
 fi
+# The trees are named after the cache too: /dev/shm is shared by every cache on the
+# machine, and the lock above is the cache's, so a build for another cache (a second
+# clone's test run) may be running there and must not be touched.
+tag="$(printf '%s' "$cache" | md5sum | cut -c1-8)"
 # (what a build killed before its cleanup left: 1.3 GB each; the lock says none runs)
-rm -rf "$root/bodyschema-build-$name."* "$cache/bodyschema-build-$name."* "$dir.tmp"
-build="$(mktemp -d "$root/bodyschema-build-$name.XXXXXX")"
+rm -rf "$root/bodyschema-build-$name-$tag."* "$cache/bodyschema-build-$name-$tag."* "$dir.tmp"
+build="$(mktemp -d "$root/bodyschema-build-$name-$tag.XXXXXX")"
 log="$cache/$name.build.log"
 trap 'rm -rf "$build"' EXIT
 say "building $name with $jobs jobs in $build (log: $log)"
