@@ -39,3 +39,10 @@ add_executable(ii_partitions ii_partitions.cpp)
 target_link_libraries(ii_partitions PRIVATE bodyschema::host_sim)
 target_include_directories(ii_partitions PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 bodyschema_warnings(ii_partitions)
+
+# Not a test either: Experiment II's threshold and every pair's similarity every 50
+# samples, for measuring merge rules offline (tools/ii_merge_levels.py).
+add_executable(ii_similarities ii_similarities.cpp)
+target_link_libraries(ii_similarities PRIVATE bodyschema::host_sim)
+target_include_directories(ii_similarities PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+bodyschema_warnings(ii_similarities)

@@ -1,0 +1,80 @@
+// ii_similarities: Experiment II's clustering inputs over time, for measuring merge rules
+// offline (tools/ii_merge_levels.py reads its output; the numbers are in
+// docs/REPRODUCTION.md, "Experiment II", "Session 10: m links at the m-th extreme level").
+//
+//   ii_similarities SEED [--from SAMPLE] [--every SAMPLES]
+//
+// From sample SAMPLE (default 40,000) on, every SAMPLES (default 50) samples, prints one
+// line: `sample epsilon spread quantile labels s_0_1 s_0_2 ... s_22_23`, i.e. the
+// clustering threshold, the null pool's sd and q (epsilon = mean + q sd, see
+// dsp/null_similarity.hpp), the estimator's cluster label of each sensor as one letter
+// ('A' + label), and the similarity R-hat of every pair i < j in row order. A measuring
+// program, not a test.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <span>
+#include <vector>
+
+#include "support/arena.hpp"
+#include "dsp/body_schema_estimator.hpp"
+#include "host_sim/method_config.hpp"
+#include "host_sim/scenario.hpp"
+#include "host_sim/simulated_source.hpp"
+
+using namespace bodyschema;
+
+int main(int argc, char** argv) {
+  unsigned long long from = 40000;
+  unsigned long long every = 50;
+  bool usage_ok = argc >= 2 && argc % 2 == 0;
+  for (int a = 2; usage_ok && a + 1 < argc; a += 2) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(argv[a + 1], &end, 10);
+    usage_ok = end != argv[a + 1] && *end == '\0';
+    if (std::strcmp(argv[a], "--from") == 0) {
+      from = v;
+    } else if (std::strcmp(argv[a], "--every") == 0) {
+      usage_ok = usage_ok && v > 0;
+      every = v;
+    } else {
+      usage_ok = false;
+    }
+  }
+  if (!usage_ok) {
+    std::fprintf(stderr, "usage: ii_similarities SEED [--from SAMPLE] [--every SAMPLES (> 0)]\n");
+    return 2;
+  }
+  const std::uint64_t seed = std::strtoull(argv[1], nullptr, 10);
+
+  host_sim::Scenario scenario = host_sim::load_scenario("ii_two_robots");
+  host_sim::SimulatedSource sim(scenario, seed);
+  const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
+  const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);
+  std::vector<std::byte> mem = test::storage_for(bytes);
+  dsp::BodySchemaEstimator est;
+  if (est.init(c, test::aligned_arena(mem, bytes)) != dsp::Status::ok) return 1;
+  const dsp::NullSimilarity* null = est.null_similarity();
+  if (null == nullptr) {
+    std::fprintf(stderr, "ii_similarities: the scenario's method derives no null threshold\n");
+    return 1;
+  }
+
+  const std::size_t n = sim.sensor_count();
+  hal::SampleFrame frame;
+  while (sim.read(frame) == hal::ReadStatus::ok) {
+    est.push(std::span<const std::uint16_t>(frame.codes.data(), n));
+    const std::uint64_t sample = est.counters().samples;
+    if (sample < from || sample % every != 0) continue;
+    std::printf("%llu %.5f %.5f %.5f ", static_cast<unsigned long long>(sample),
+                static_cast<double>(est.epsilon()), static_cast<double>(null->spread()),
+                static_cast<double>(null->quantile()));
+    for (const std::uint8_t label : est.labels()) std::putchar('A' + label);
+    const std::span<const float> r = est.similarities();
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) std::printf(" %.4f", static_cast<double>(r[i * n + j]));
+    }
+    std::putchar('\n');
+  }
+  return 0;
+}
