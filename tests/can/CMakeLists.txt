@@ -65,8 +65,10 @@ if(CAN_TOOLS AND NOT BODYSCHEMA_SANITIZE)
     COMMAND sh -c "rm -rf \"$1\" && exec \"$2\" --shim \"$3\" --ifaces 'vcan0 vcan1' --timeout 150 -- \"$4\" \"$5\" \"$6\" \"$1\""
             vcan_suite ${VCAN_OUT} ${PROJECT_SOURCE_DIR}/tools/vcan/uml-run.sh $<TARGET_FILE:bodyschema_uml_shim>
             ${CMAKE_CURRENT_SOURCE_DIR}/vcan_suite.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  # One user-mode Linux guest at a time (RESOURCE_LOCK uml_guest: a guest takes one core
+  # and its checks time things); the other tests may run beside it.
   set_tests_properties(can_vcan_suite PROPERTIES LABELS "vcan;can" FIXTURES_SETUP can_vcan
-    SKIP_RETURN_CODE 77 TIMEOUT 170 RUN_SERIAL TRUE)
+    SKIP_RETURN_CODE 77 TIMEOUT 170 RESOURCE_LOCK uml_guest)
   foreach(check sensor_to_schema candump_capture canplayer_replay foreign_traffic_ignored
                 python_can_receives_schema lost_and_malformed_frames interface_down_up_recreated
                 clear_interface_errors transmit_queue_full error_frames_counted

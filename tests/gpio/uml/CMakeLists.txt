@@ -40,8 +40,10 @@ add_test(NAME gpio_uml_suite
   COMMAND sh -c "out=\"$1\" run=\"$2\" shim=\"$3\" suite=\"$4\" build=\"$5\" src=\"$6\"; shift 6; rm -rf \"$out\" && exec \"$run\" --shim \"$shim\" --timeout 240 -- \"$suite\" \"$build\" \"$src\" \"$out\" \"$@\""
           gpio_suite ${GPIO_UML_OUT} ${PROJECT_SOURCE_DIR}/tools/uml/uml-run.sh $<TARGET_FILE:bodyschema_uml_shim>
           ${CMAKE_CURRENT_SOURCE_DIR}/gpio_suite.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${GPIO_UML_PROGRAMS})
+# One user-mode Linux guest at a time (RESOURCE_LOCK uml_guest: a guest takes one core
+# and its checks time things); the other tests may run beside it.
 set_tests_properties(gpio_uml_suite PROPERTIES LABELS "gpio" FIXTURES_REQUIRED gpio_uml_kernel
-  FIXTURES_SETUP gpio_uml SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+  FIXTURES_SETUP gpio_uml SKIP_RETURN_CODE 77 TIMEOUT 300 RESOURCE_LOCK uml_guest)
 foreach(check ${GPIO_UML_CHECKS})
   add_test(NAME gpio_uml.${check} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gpio_result.sh ${GPIO_UML_OUT} ${check})
   set_tests_properties(gpio_uml.${check} PROPERTIES LABELS "gpio" FIXTURES_REQUIRED gpio_uml
