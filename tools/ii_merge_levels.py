@@ -9,16 +9,19 @@ P pairs: about the level the largest of P independent null similarities reaches
 (dsp/null_similarity.hpp). By the same extreme-value argument the m-th largest of them
 reaches about mean + sqrt(2 ln(P / m)) sd, which is lower. The rule measured here: K1
 and K2 (sensors 0-11 and 12-23) are joined when at least m of their 144 cross links
-exceed that m-th level. m = 1 is single linkage at epsilon; the estimator's own rule
-(two-link merges at epsilon) is between m = 1 and m = 2.
+exceed that m-th level. m = 1 is single linkage at epsilon. (The estimator's own rule is
+two links at epsilon, or one that has lasted a smoothing horizon, with split hysteresis;
+see dsp/clustering.hpp.)
 
 Runs ii_similarities (tests/integration/ii_similarities.cpp; every 50 samples) once per
 seed, two at a time, and prints per seed and m: the samples after the release (50,000)
 from which the rule never joins the robots again while they are free, and the samples
 after the reconnection (100,000) from which it always joins them; beside them the same
 two spans for the estimator's own partition (its labels; the release span needs each
-robot in one cluster as well). A span is judged on the 50-sample rows. Offline: the
-rule does not feed back into the estimator.
+robot in one cluster as well, the m rows only look at the cross links). A span is
+judged on the 50-sample rows; "never" when the last row is still wrong. Offline: the
+rule does not feed back into the estimator (nor does it hold the clustering at
+NullSimilarity::kUndecidable, which epsilon does not reach in Experiment II).
 
 The numbers are in docs/REPRODUCTION.md ("Experiment II", "Session 10").
 """
@@ -55,12 +58,12 @@ def run(program, seed):
 
 
 def kept_from(rows, ok, lo, hi):
-    """Samples after lo from which ok(row) holds on every row up to hi."""
-    last_bad = None
-    for row in rows:
-        if lo < row[0] < hi and not ok(row):
-            last_bad = row[0]
-    return 50 if last_bad is None else last_bad + 50 - lo
+    """Samples after lo from which ok(row) holds on every row up to hi; None: never."""
+    inside = [row for row in rows if lo < row[0] < hi]
+    bad = [row[0] for row in inside if not ok(row)]
+    if not bad:
+        return 50
+    return None if bad[-1] == inside[-1][0] else bad[-1] + 50 - lo
 
 
 def main():
@@ -69,8 +72,17 @@ def main():
     ap.add_argument("--links", default="1,2,3,5,10")
     ap.add_argument("--program", default="build/host-release/tests/integration/ii_similarities")
     args = ap.parse_args()
-    links = [int(m) for m in args.links.split(",")]
-    if not pathlib.Path(args.program).is_file():
+    try:
+        links = [int(m) for m in args.links.split(",")]
+    except ValueError:
+        sys.exit(f"ii_merge_levels: --links {args.links}: not a list of integers")
+    if any(not 1 <= m <= len(CROSS) for m in links):
+        sys.exit(f"ii_merge_levels: --links {args.links}: each m must be in 1..{len(CROSS)} (the cross links)")
+    program = pathlib.Path(args.program)
+    if not program.is_absolute():
+        program = pathlib.Path(__file__).resolve().parent.parent / program
+    args.program = str(program)
+    if not program.is_file():
         sys.exit(f"ii_merge_levels: {args.program} not found (cmake --build --preset host-release --target ii_similarities)")
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
         runs = dict(zip(args.seeds, pool.map(lambda s: run(args.program, s), args.seeds)))
@@ -95,9 +107,10 @@ def main():
     for name, apart, together in table:
         cells = [(kept_from(runs[s], apart, RELEASE, RECONNECTION), kept_from(runs[s], together, RECONNECTION, END + 1))
                  for s in args.seeds]
-        rel = sum(a <= 8000 for a, _ in cells)
-        rec = sum(b <= 2000 for _, b in cells)
-        print(f"{name:12}" + "".join(f"{a:>7,}/{b:<6,}" for a, b in cells) + f"   {rel:>2} of {len(cells)}{'':8}{rec:>2} of {len(cells)}")
+        rel = sum(a is not None and a <= 8000 for a, _ in cells)
+        rec = sum(b is not None and b <= 2000 for _, b in cells)
+        show = lambda v: "never" if v is None else f"{v:,}"
+        print(f"{name:12}" + "".join(f"{show(a):>7}/{show(b):<6}" for a, b in cells) + f"   {rel:>2} of {len(cells)}{'':8}{rec:>2} of {len(cells)}")
 
 
 if __name__ == "__main__":
