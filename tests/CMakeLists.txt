@@ -1,5 +1,5 @@
 # tests/: GoogleTest on the host, one file per unit, labelled so subsets can run:
-#   ctest -L unit | property | integration | bench | nohost ...
+#   ctest -L unit | property | integration | bench | noheap ...
 find_package(GTest REQUIRED)
 
 # bodyschema_test(NAME SOURCES... LABELS l1 [l2...] LIBS lib...)

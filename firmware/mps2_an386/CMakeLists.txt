@@ -51,9 +51,9 @@ function(bodyschema_mps2_image name)
     VERBATIM)
 endfunction()
 
-# Stacks: the painted high-water mark is 1,288 B for `run`, 1,456 B for `bench` (with
-# the SysTick interrupt's frame) and 628 B for `board` (docs/FIRMWARE.md). The I-a image
-# reserves 1,920 B (464 B above the deepest), which keeps it within 64 KiB of RAM, the
+# Stacks: the painted high-water mark is 1,504 B for `run`, 1,704 B for `bench` (with
+# the SysTick interrupt's frame; docs/FIRMWARE.md has the current figures). The I-a image
+# reserves 1,920 B (216 B above the deepest), which keeps it within 64 KiB of RAM, the
 # I-b image 2 KiB; an overflow runs off the bottom of RAM into a BusFault that the fault
 # handler reports, never into data.
 bodyschema_mps2_image(bodyschema_fw_mps2_an386

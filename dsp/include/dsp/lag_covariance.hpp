@@ -42,8 +42,8 @@
 // slide; kPartnerSlack); on x86-64 hosts also the reference ring, n 2K 4, and without the
 // cache the reference inverse spreads, n 4 (kReferenceRing). The window cache adds
 // cache_bytes(): on x86-64 n 2 (2T + 1) 16 (sums, exact sums, inverse spreads, each slot
-// twice) + K (2T + 16) 4 for the shifted rows (77,504 B at n 12, w 60, T 90, K 10;
-// 379,456 B at n 64), less the n 4 of the reference inverse spreads it replaces.
+// twice) + K (2T + 16) 4 for the shifted rows, less the n 4 of the reference inverse
+// spreads it replaces (docs/DESIGN.md's memory table has it for each configuration).
 // required_bytes() is exact.
 // Cost: push O(n) (plus n square roots: the newest windows' with the cache, on x86-64
 // the reference windows' without it); prepare_partner O(w + 2T + K)
