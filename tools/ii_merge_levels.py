@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Experiment II: would a merge rule on m cross links at a lower level rejoin sooner?
 
-    tools/ii_merge_levels.py [--seeds 1-10] [--links 1,2,3,5,10]
+    tools/ii_merge_levels.py [--seeds 1-10] [--links 1,2,3,5,10] [--approach M]
                              [--program build/host-release/tests/integration/ii_similarities]
 
 The clustering threshold is epsilon = mean + q sd of the null pool, q = sqrt(2 ln P) for
@@ -22,6 +22,11 @@ robot in one cluster as well, the m rows only look at the cross links). A span i
 judged on the 50-sample rows; "never" when the last row is still wrong. Offline: the
 rule does not feed back into the estimator (nor does it hold the clustering at
 NullSimilarity::kUndecidable, which epsilon does not reach in Experiment II).
+
+--approach M adds, per seed, where the robots were: the median distance between their
+centres while free, the last free-phase row the rule m = M joins them, and their closest
+approach in the 1,500 samples before it; and the free-phase rows with any sensor in a
+shadow.
 
 The numbers are in docs/REPRODUCTION.md ("Experiment II", "Session 10").
 """
@@ -51,9 +56,11 @@ def run(program, seed):
     rows = []
     for line in text.splitlines():
         f = line.split()
-        if len(f) != 5 + len(PAIRS):
-            sys.exit(f"ii_merge_levels: seed {seed}: a line with {len(f)} fields, not {5 + len(PAIRS)}")
-        rows.append((int(f[0]), float(f[1]), float(f[2]), float(f[3]), f[4], [float(x) for x in f[5:]]))
+        if len(f) != 7 + len(PAIRS):
+            sys.exit(f"ii_merge_levels: seed {seed}: a line with {len(f)} fields, not {7 + len(PAIRS)}")
+        # (sample, epsilon, sd, q, labels, similarities, distance m, shadowed sensors)
+        rows.append((int(f[0]), float(f[1]), float(f[2]), float(f[3]), f[6], [float(x) for x in f[7:]],
+                     float(f[4]), int(f[5])))
     return rows
 
 
@@ -70,13 +77,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("1-10"))
     ap.add_argument("--links", default="1,2,3,5,10")
+    ap.add_argument("--approach", type=int, default=0, help="m of the rule whose free-phase joins are located")
     ap.add_argument("--program", default="build/host-release/tests/integration/ii_similarities")
     args = ap.parse_args()
     try:
         links = [int(m) for m in args.links.split(",")]
     except ValueError:
         sys.exit(f"ii_merge_levels: --links {args.links}: not a list of integers")
-    if any(not 1 <= m <= len(CROSS) for m in links):
+    if any(not 1 <= m <= len(CROSS) for m in links + ([args.approach] if args.approach else [])):
         sys.exit(f"ii_merge_levels: --links {args.links}: each m must be in 1..{len(CROSS)} (the cross links)")
     program = pathlib.Path(args.program)
     if not program.is_absolute():
@@ -88,7 +96,7 @@ def main():
         runs = dict(zip(args.seeds, pool.map(lambda s: run(args.program, s), args.seeds)))
 
     def joined(row, m):
-        _, eps, sd, q, _, s = row
+        _, eps, sd, q, _, s = row[:6]
         level = eps - q * sd + math.sqrt(2.0 * math.log(len(PAIRS) / m)) * sd
         return sum(1 for k in CROSS if s[k] > level) >= m
 
@@ -111,6 +119,24 @@ def main():
         rec = sum(b is not None and b <= 2000 for _, b in cells)
         show = lambda v: "never" if v is None else f"{v:,}"
         print(f"{name:12}" + "".join(f"{show(a):>7}/{show(b):<6}" for a, b in cells) + f"   {rel:>2} of {len(cells)}{'':8}{rec:>2} of {len(cells)}")
+
+    if args.approach:
+        m = args.approach
+        print(f"\nwhere the robots were (rule m = {m}): median distance while free, the last free-phase join,"
+              " the closest approach in the 1,500 samples before it; rows with a sensor in a shadow")
+        for s in args.seeds:
+            free = [r for r in runs[s] if RELEASE < r[0] < RECONNECTION]
+            dist = sorted(r[6] for r in free)
+            shadowed = sum(1 for r in free if r[7] > 0)
+            joins = [r[0] for r in free if joined(r, m)]
+            line = f"seed {s:>2}: median {1000 * dist[len(dist) // 2]:4.0f} mm"
+            if joins:
+                last = joins[-1]
+                near = min(r[6] for r in free if last - 1500 <= r[0] <= last)
+                line += f", last join at {last:,} (+{last - RELEASE:,}), closest before it {1000 * near:4.0f} mm"
+            else:
+                line += ", never joined while free"
+            print(line + f"; {shadowed} of {len(free)} rows with a shadowed sensor")
 
 
 if __name__ == "__main__":

@@ -5,11 +5,14 @@
 //   ii_similarities SEED [--from SAMPLE] [--every SAMPLES]
 //
 // From sample SAMPLE (default 40,000) on, every SAMPLES (default 50) samples, prints one
-// line: `sample epsilon spread quantile labels s_0_1 s_0_2 ... s_22_23`, i.e. the
-// clustering threshold, the null pool's sd and q (epsilon = mean + q sd, see
-// dsp/null_similarity.hpp), the estimator's cluster label of each sensor as one letter
-// ('A' + label), and the similarity R-hat of every pair i < j in row order. A measuring
-// program, not a test.
+// line: `sample epsilon spread quantile distance shadowed labels s_0_1 s_0_2 ... s_22_23`,
+// i.e. the clustering threshold, the null pool's sd and q (epsilon = mean + q sd, see
+// dsp/null_similarity.hpp), the distance between the two robots' centres in metres and
+// the number of sensors in a shadow in the last frame (SimulatedSource), the estimator's
+// cluster label of each sensor as one letter ('A' + label), and the similarity R-hat of
+// every pair i < j in row order. A measuring program, not a test.
+#include <bit>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -66,9 +69,12 @@ int main(int argc, char** argv) {
     est.push(std::span<const std::uint16_t>(frame.codes.data(), n));
     const std::uint64_t sample = est.counters().samples;
     if (sample < from || sample % every != 0) continue;
-    std::printf("%llu %.5f %.5f %.5f ", static_cast<unsigned long long>(sample),
+    const host_sim::Pose2 k1 = sim.last_body_pose(0);
+    const host_sim::Pose2 k2 = sim.last_body_pose(1);
+    std::printf("%llu %.5f %.5f %.5f %.4f %d ", static_cast<unsigned long long>(sample),
                 static_cast<double>(est.epsilon()), static_cast<double>(null->spread()),
-                static_cast<double>(null->quantile()));
+                static_cast<double>(null->quantile()), std::hypot(k1.x_m - k2.x_m, k1.y_m - k2.y_m),
+                std::popcount(sim.last_shadowed()));
     for (const std::uint8_t label : est.labels()) std::putchar('A' + label);
     const std::span<const float> r = est.similarities();
     for (std::size_t i = 0; i < n; ++i) {
