@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Experiment II: would a merge rule on m cross links at a lower level rejoin sooner?
 
-    tools/ii_merge_levels.py [--seeds 1-10] [--links 1,2,3,5,10] [--approach M]
+    tools/ii_merge_levels.py [--seeds 1-10] [--links 1,2,3,5,10] [--approach M] [--matching]
                              [--program build/host-release/tests/integration/ii_similarities]
 
 The clustering threshold is epsilon = mean + q sd of the null pool, q = sqrt(2 ln P) for
@@ -23,12 +23,16 @@ judged on the 50-sample rows; "never" when the last row is still wrong. Offline:
 rule does not feed back into the estimator (nor does it hold the clustering at
 NullSimilarity::kUndecidable, which epsilon does not reach in Experiment II).
 
+--matching counts the links above the level that share no sensor (a maximum matching
+between K1's and K2's sensors) instead of all of them: links through one sensor all
+carry that sensor's signal, so they are not independent evidence.
+
 --approach M adds, per seed, where the robots were: the median distance between their
 centres while free, the last free-phase row the rule m = M joins them, and their closest
 approach in the 1,500 samples before it; and the free-phase rows with any sensor in a
 shadow.
 
-The numbers are in docs/REPRODUCTION.md ("Experiment II", "Session 10").
+The numbers are in docs/REPRODUCTION.md ("Experiment II", "Session 10", "Session 11").
 """
 import argparse
 import concurrent.futures
@@ -64,6 +68,34 @@ def run(program, seed):
     return rows
 
 
+def matching_size(s, level, enough):
+    """Size of a maximum matching of the cross links above level (Kuhn's augmenting
+    paths), counted up to `enough`."""
+    adj = {}
+    for k in CROSS:
+        if s[k] > level:
+            i, j = PAIRS[k]
+            adj.setdefault(i, []).append(j)
+    owner = {}
+
+    def augment(a, seen):
+        for c in adj.get(a, ()):
+            if c not in seen:
+                seen.add(c)
+                if c not in owner or augment(owner[c], seen):
+                    owner[c] = a
+                    return True
+        return False
+
+    size = 0
+    for a in adj:
+        if augment(a, set()):
+            size += 1
+            if size >= enough:
+                break
+    return size
+
+
 def kept_from(rows, ok, lo, hi):
     """Samples after lo from which ok(row) holds on every row up to hi; None: never."""
     inside = [row for row in rows if lo < row[0] < hi]
@@ -78,6 +110,8 @@ def main():
     ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("1-10"))
     ap.add_argument("--links", default="1,2,3,5,10")
     ap.add_argument("--approach", type=int, default=0, help="m of the rule whose free-phase joins are located")
+    ap.add_argument("--matching", action="store_true",
+                    help="count links with no sensor in common (a maximum matching), not all links")
     ap.add_argument("--program", default="build/host-release/tests/integration/ii_similarities")
     args = ap.parse_args()
     try:
@@ -98,7 +132,9 @@ def main():
     def joined(row, m):
         _, eps, sd, q, _, s = row[:6]
         level = eps - q * sd + math.sqrt(2.0 * math.log(len(PAIRS) / m)) * sd
-        return sum(1 for k in CROSS if s[k] > level) >= m
+        if not args.matching:
+            return sum(1 for k in CROSS if s[k] > level) >= m
+        return matching_size(s, level, m) >= m
 
     def own_two(row):
         labels = row[4]

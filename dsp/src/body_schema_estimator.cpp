@@ -153,7 +153,8 @@ bool BodySchemaEstimator::init_extensions(const EstimatorConfig& config, Arena& 
     const std::span<std::byte> place = carver.take<std::byte>(sizeof(SmoothedCorrelation));
     if (carver.failed()) return false;
     smoothed_ = new (place.data()) SmoothedCorrelation();
-    if (!smoothed_->init(config.sensor_count, config.max_lag, config.similarity_rate, carver)) {
+    if (!smoothed_->init(config.sensor_count, config.max_lag, config.similarity_lag_step,
+                         config.similarity_rate, carver)) {
       return false;
     }
   }

@@ -29,7 +29,8 @@ bool NullSimilarity::init(const EstimatorConfig& config, Arena& arena) {
     new (&covariance_[m]) LagCovariance();
     new (&smoothed_[m]) SmoothedCorrelation();
     if (!covariance_[m].init(pair_config(config), arena) ||
-        !smoothed_[m].init(2, config.max_lag, config.similarity_rate, arena)) {
+        !smoothed_[m].init(2, config.max_lag, config.similarity_lag_step, config.similarity_rate,
+                           arena)) {
       return false;
     }
   }

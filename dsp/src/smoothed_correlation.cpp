@@ -4,20 +4,27 @@
 
 namespace bodyschema::dsp {
 
-bool SmoothedCorrelation::init(std::size_t sensors, std::size_t max_lag, float rate,
-                               Arena& arena) {
-  const std::size_t stride = lag_stride(max_lag);
+bool SmoothedCorrelation::init(std::size_t sensors, std::size_t max_lag, std::size_t lag_step,
+                               float rate, Arena& arena) {
+  if (lag_step < 1 || lag_step > max_lag) {
+    return false;
+  }
+  const std::size_t half = half_points(max_lag, lag_step);
+  const std::size_t stride = lag_stride(half);
   numerator_ = arena.take<float>(pair_count(sensors) * stride);
   denominator_ = arena.take<float>(pair_count(sensors) * stride);
   partner_sd_ = arena.take<float>(stride);
+  gathered_ = lag_step > 1 ? arena.take<float>(stride) : std::span<float>{};
   similarity_ = arena.take<float>(pair_count(sensors));
   peak_lag_ = arena.take<std::int16_t>(pair_count(sensors));
   if (arena.failed()) {
     return false;
   }
-  lags_ = lag_count(max_lag);
+  lags_ = lag_count(half);
   stride_ = stride;
+  half_ = half;
   max_lag_ = max_lag;
+  lag_step_ = lag_step;
   rate_ = rate;
   partner_reference_ = -1;
   return true;
@@ -27,8 +34,10 @@ void SmoothedCorrelation::prepare_partner(const PartnerWindow& partner) {
   if (partner.sensor == partner_sensor_ && partner.reference == partner_reference_) {
     return;
   }
+  // Point l is d = (l - k) s, R's index max_lag + d (= l at s = 1).
+  const std::size_t first = max_lag_ - half_ * lag_step_;
   for (std::size_t l = 0; l < lags_; ++l) {
-    const float inv = partner.inv_sd[l];
+    const float inv = partner.inv_sd[first + l * lag_step_];
     partner_sd_[l] = inv > 0.0f ? 1.0f / inv : 0.0f;
   }
   partner_sensor_ = partner.sensor;
@@ -42,6 +51,12 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
   float* a = numerator_.data() + p * stride_;
   float* b = denominator_.data() + p * stride_;
   const float sd_i = 1.0f / reference_inv;
+  const float* points = r.data();
+  if (lag_step_ > 1) {
+    const std::size_t first = max_lag_ - half_ * lag_step_;
+    for (std::size_t l = 0; l < lags_; ++l) gathered_[l] = r[first + l * lag_step_];
+    points = gathered_.data();
+  }
   // A, B and the peak of A / B: detail::smoothed_scalar is the definition (the highest
   // interior local maximum, scanned outward from d = 0); the kernel is its fastest
   // bit-identical variant.
@@ -50,7 +65,7 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
 #else
   constexpr detail::SmoothedKernel kernel = detail::smoothed_scalar;  // a direct call
 #endif
-  const std::size_t best = kernel(a, b, r.data(), partner_sd_.data(), sd_i, rate_, lags_, max_lag_);
+  const std::size_t best = kernel(a, b, points, partner_sd_.data(), sd_i, rate_, lags_, half_);
   if (best == lags_) {
     similarity_[p] = 0.0f;  // monotone over the whole range: no delay seen
     peak_lag_[p] = 0;
@@ -60,13 +75,14 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
   const float best_b = b[best];
   const float s = best_b > 0.0f ? best_a / best_b : 0.0f;
   similarity_[p] = s;
-  peak_lag_[p] = static_cast<std::int16_t>(static_cast<std::int32_t>(best) -
-                                           static_cast<std::int32_t>(max_lag_));
+  peak_lag_[p] = static_cast<std::int16_t>(
+      (static_cast<std::int32_t>(best) - static_cast<std::int32_t>(half_)) *
+      static_cast<std::int32_t>(lag_step_));
   return s;
 }
 
 float SmoothedCorrelation::zero_lag(std::size_t i, std::size_t j) const {
-  const std::size_t p = (i < j ? pair_index(i, j) : pair_index(j, i)) * stride_ + max_lag_;
+  const std::size_t p = (i < j ? pair_index(i, j) : pair_index(j, i)) * stride_ + half_;
   const float b = denominator_[p];
   return b > 0.0f ? numerator_[p] / b : 0.0f;
 }

@@ -29,6 +29,8 @@ const char* to_string(Status status) {
       return "zero_lag_distances needs similarity = smoothed_curve (it reads the smoothed curves)";
     case Status::split_margin_invalid:
       return "split_margin (the clustering's split hysteresis, in null standard deviations) must be in [0, 4]";
+    case Status::similarity_lag_step_invalid:
+      return "similarity_lag_step (lags between the smoothed curve's points) must be in [1, max_lag (T)]";
   }
   return "unknown status";
 }

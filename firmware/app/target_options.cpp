@@ -233,6 +233,8 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
         return err.fail("--split-margin '", value,
                         "' is outside [0, 4] (null standard deviations)");
       }
+    } else if (option == "--similarity-lag-step") {
+      ok = parse_integer(value, c.similarity_lag_step);
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

@@ -30,6 +30,8 @@
 //                           deviations, in [0, 4]: a link that has lasted 1/lambda_s
 //                           updates is cut only below epsilon - M sd (default 0; robust
 //                           0.5; acts only with the null pairs of --method robust)
+//     --similarity-lag-step S  lags between the points of the smoothed curves, in
+//                           [1, T] (default 1; dsp::EstimatorConfig::similarity_lag_step)
 //                           (--method is applied first, so these override it in any order)
 //     --samples N           bench/profile: pushes measured after the history is full (2000)
 //

@@ -67,6 +67,7 @@ struct MethodOverrides {
   std::optional<int> two_link_merges;
   std::optional<int> zero_lag_distances;
   std::optional<float> split_margin;
+  std::optional<std::uint16_t> similarity_lag_step;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--method", method,
@@ -111,6 +112,11 @@ struct MethodOverrides {
               return {};
             },
             "in [0, 4]"));
+    cmd.add_option("--similarity-lag-step", similarity_lag_step,
+                   "s: lags between the points of the smoothed correlation curves (robust "
+                   "similarity): about 1/s of their memory, each point kept bit for bit; "
+                   "1 (default) keeps every lag, at most T")
+        ->check(CLI::Range(1, 1024));
     cmd.add_option("--window", window, "w: samples per correlation window (eq. 2)");
     cmd.add_option("--max-lag", max_lag, "T: lags searched in [-T, T] (eq. 3)");
     cmd.add_option("--learning-rate", learning_rate, "lambda (eqs. 7 and 9)");
@@ -133,6 +139,7 @@ struct MethodOverrides {
     if (two_link_merges) c.two_link_merges = *two_link_merges == 1;
     if (zero_lag_distances) c.zero_lag_distances = *zero_lag_distances == 1;
     if (split_margin) c.split_margin = *split_margin;
+    if (similarity_lag_step) c.similarity_lag_step = *similarity_lag_step;
   }
 };
 

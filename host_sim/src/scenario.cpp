@@ -299,10 +299,12 @@ void read_method(TableReader method, MethodParameters& m) {
   m.zero_lag_distances =
       static_cast<int>(method.integer("zero_lag_distances", 0, 1, m.zero_lag_distances));
   m.split_margin = method.number("split_margin", Range{0.0, 4.0}, m.split_margin);
+  m.similarity_lag_step = static_cast<std::uint16_t>(
+      method.integer("similarity_lag_step", 1, m.max_lag, m.similarity_lag_step));
   method.finish(join_keys({"window", "max_lag", "every", "learning_rate", "epsilon", "dims",
                            "variant", "similarity_rate", "tdoa", "stress_iterations",
                            "similarity_distances", "two_link_merges", "zero_lag_distances",
-                           "split_margin"}));
+                           "split_margin", "similarity_lag_step"}));
 }
 
 void read_light(TableReader light, LightParameters& l) {

@@ -90,6 +90,8 @@ TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
       {[](EstimatorConfig& c) { c.split_margin = -0.1f; }, Status::split_margin_invalid},
       {[](EstimatorConfig& c) { c.split_margin = 4.5f; }, Status::split_margin_invalid},
       {[](EstimatorConfig& c) { c.split_margin = NAN; }, Status::split_margin_invalid},
+      {[](EstimatorConfig& c) { c.similarity_lag_step = 0; }, Status::similarity_lag_step_invalid},
+      {[](EstimatorConfig& c) { c.similarity_lag_step = 91; }, Status::similarity_lag_step_invalid},
   };
   std::set<std::string> messages;
   for (const auto& b : bad) {
@@ -102,7 +104,7 @@ TEST(EstimatorConfig, EveryBadParameterIsRejectedWithItsOwnStatus) {
     EXPECT_FALSE(est.initialised());
     messages.insert(to_string(b.want));
   }
-  EXPECT_EQ(messages.size(), 16U) << "each status needs its own message";
+  EXPECT_EQ(messages.size(), 17U) << "each status needs its own message";
   // The largest 12-bit window that still fits the exact sums.
   EstimatorConfig edge;
   edge.window = 511;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -28,13 +29,14 @@ std::span<std::byte> aligned(std::vector<std::byte>& v, std::size_t bytes) {
 // Two sensors through LagCovariance + correlate(), folded into a SmoothedCorrelation.
 struct TwoSensors {
   static constexpr std::size_t kWindow = 60, kMaxLag = 20, kEvery = 10;
-  explicit TwoSensors(float rate) {
+  explicit TwoSensors(float rate, std::size_t lag_step = 1) {
     const LagCovarianceConfig lc{2, kWindow, kMaxLag, kEvery, 12, false};
-    const std::size_t bytes =
-        LagCovariance::required_bytes(lc) + SmoothedCorrelation::required_bytes(2, kMaxLag);
+    const std::size_t bytes = LagCovariance::required_bytes(lc) +
+                              SmoothedCorrelation::required_bytes(2, kMaxLag, lag_step);
     mem.resize(bytes + 64);
     Arena arena(aligned(mem, bytes));
-    ok = cov.init(lc, arena) && smooth.init(2, kMaxLag, rate, arena);
+    ok = cov.init(lc, arena) && smooth.init(2, kMaxLag, lag_step, rate, arena) &&
+         !arena.failed();
     r.resize(lag_stride(kMaxLag));
   }
   // Pushes one frame; every kEvery samples evaluates and folds. Returns true when folded.
@@ -90,6 +92,53 @@ TEST(SmoothedCorrelation, ConsistentDelayBuildsAPeakAtThatDelay) {
   std::vector<float> curve(lag_count(TwoSensors::kMaxLag));
   t.smooth.curve(0, 1, curve);
   EXPECT_FLOAT_EQ(*std::max_element(curve.begin(), curve.end()), t.s);
+}
+
+TEST(SmoothedCorrelation, CoarserLagsKeepEveryPointBitForBit) {
+  // The fold is lag by lag: with a lag step s each point d = (l - k) s holds exactly
+  // the bits the full curve holds at d, after any number of folds; the peak is the
+  // highest interior local maximum among the points, reported in samples.
+  for (const std::size_t s : {2U, 3U, 5U, 7U, 20U}) {
+    TwoSensors full(0.01f), coarse(0.01f, s);
+    ASSERT_TRUE(full.ok && coarse.ok) << s;
+    const std::size_t k = TwoSensors::kMaxLag / s;
+    EXPECT_EQ(coarse.smooth.points(), 2 * k + 1);
+    EXPECT_EQ(coarse.smooth.lag_step(), s);
+    const auto a = test::band_limited_noise(12000, 0.95, 40 + s);
+    const auto noise = test::band_limited_noise(12000, 0.0, 50 + s);
+    std::vector<float> f(lag_count(TwoSensors::kMaxLag)), c(2 * k + 1);
+    std::size_t checked = 0;
+    for (std::size_t u = 10; u < 12000; ++u) {
+      const auto x = test::to_code(2048 + 600 * a[u] + 40 * noise[u]);
+      const auto y = test::to_code(2048 + 600 * a[u - 6]);
+      ASSERT_EQ(full.push(x, y), coarse.push(x, y));
+      if (u % 500 != 0 || full.folds == 0) continue;
+      full.smooth.curve(0, 1, f);
+      coarse.smooth.curve(0, 1, c);
+      for (std::size_t l = 0; l <= 2 * k; ++l) {
+        const std::size_t d = TwoSensors::kMaxLag - k * s + l * s;  // full index
+        ASSERT_EQ(std::bit_cast<std::uint32_t>(c[l]), std::bit_cast<std::uint32_t>(f[d]))
+            << "s " << s << " point " << l << " at sample " << u;
+      }
+      EXPECT_EQ(coarse.smooth.zero_lag(0, 1), full.smooth.zero_lag(0, 1));
+      const std::int16_t lag = coarse.smooth.peak_lag(0, 1);
+      EXPECT_EQ(lag % static_cast<std::int16_t>(s), 0) << s;
+      if (coarse.s > 0.0f) {  // 0: no interior maximum among the points
+        const std::size_t at = static_cast<std::size_t>(lag / static_cast<int>(s) + static_cast<int>(k));
+        EXPECT_EQ(coarse.s, c[at]) << s;
+        EXPECT_LE(coarse.s, full.s + 1e-6f) << s;  // a subset of the lags peaks no higher
+      }
+      ++checked;
+    }
+    EXPECT_GT(checked, 15U) << s;
+  }
+  // s outside [1, T] is refused.
+  std::vector<std::byte> mem(SmoothedCorrelation::required_bytes(2, 20) + 64);
+  Arena arena(aligned(mem, SmoothedCorrelation::required_bytes(2, 20)));
+  SmoothedCorrelation sc;
+  EXPECT_FALSE(sc.init(2, 20, 0, 0.01f, arena));
+  EXPECT_FALSE(sc.init(2, 20, 21, 0.01f, arena));
+  EXPECT_LT(SmoothedCorrelation::required_bytes(12, 90, 4), SmoothedCorrelation::required_bytes(12, 90) / 3);
 }
 
 TEST(SmoothedCorrelation, IndependentSignalsFallWhileTheSmoothedPeakRStaysHigh) {
@@ -152,8 +201,12 @@ TEST(NullSimilarity, ReadyOnlyAfterTheDelayAndMinimumEvaluations) {
 }
 
 TEST(BodySchemaEstimator, SmoothedSimilarityAndNullThresholdSeparateTwoIndependentGroups) {
-  for (bool one_group : {false, true}) {
-    const EstimatorConfig c = robust_config(8);
+  // At every lag, and with the curves at every 4th lag (similarity_lag_step).
+  for (const int variant : {0, 1, 2, 3}) {
+    const bool one_group = variant % 2 == 1;
+    EstimatorConfig c = robust_config(8);
+    c.similarity_lag_step = variant < 2 ? 1 : 4;
+    SCOPED_TRACE(c.similarity_lag_step);
     std::vector<std::byte> mem(BodySchemaEstimator::required_bytes(c) + 64);
     BodySchemaEstimator est;
     ASSERT_EQ(est.init(c, aligned(mem, BodySchemaEstimator::required_bytes(c))), Status::ok);

@@ -234,6 +234,17 @@ TEST(ScenarioFiles, FaultsAndMethodVariantAreRead) {
   EXPECT_EQ(estimator_config(margin_off.method, 12).split_margin, 0.0f);
   const ScenarioError e = error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nsplit_margin = 5"));
   EXPECT_EQ(e.key(), "method.split_margin") << e.what();
+  EXPECT_EQ(estimator_config(paper.method, 12).similarity_lag_step, 1U);
+  const Scenario coarse = parse_scenario(
+      replaced(read_text("ia_rotate"), "[method]", "[method]\nsimilarity_lag_step = 4"), "s.toml");
+  EXPECT_EQ(estimator_config(coarse.method, 12).similarity_lag_step, 4U);
+  // Above T (ia_rotate's max_lag is 90): named, with its key.
+  const ScenarioError step =
+      error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nsimilarity_lag_step = 91"));
+  EXPECT_EQ(step.key(), "method.similarity_lag_step") << step.what();
+  const ScenarioError zero =
+      error_of(replaced(read_text("ia_rotate"), "[method]", "[method]\nsimilarity_lag_step = 0"));
+  EXPECT_EQ(zero.key(), "method.similarity_lag_step") << zero.what();
 }
 
 TEST(MalformedScenario, FaultOnASensorThatDoesNotExistIsNamed) {

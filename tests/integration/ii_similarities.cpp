@@ -2,7 +2,7 @@
 // offline (tools/ii_merge_levels.py reads its output; the numbers are in
 // docs/REPRODUCTION.md, "Experiment II", "Session 10: m links at the m-th extreme level").
 //
-//   ii_similarities SEED [--from SAMPLE] [--every SAMPLES]
+//   ii_similarities SEED [--from SAMPLE] [--every SAMPLES] [--lags 1]
 //
 // From sample SAMPLE (default 40,000) on, every SAMPLES (default 50) samples, prints one
 // line: `sample epsilon spread quantile distance shadowed labels s_0_1 s_0_2 ... s_22_23`,
@@ -10,7 +10,9 @@
 // dsp/null_similarity.hpp), the distance between the two robots' centres in metres and
 // the number of sensors in a shadow in the last frame (SimulatedSource), the estimator's
 // cluster label of each sensor as one letter ('A' + label), and the similarity R-hat of
-// every pair i < j in row order. A measuring program, not a test.
+// every pair i < j in row order; with --lags 1, then the signed lag d at the peak of each
+// pair's smoothed curve (SmoothedCorrelation::peak_lag), in the same order. A measuring
+// program, not a test.
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -30,6 +32,7 @@ using namespace bodyschema;
 int main(int argc, char** argv) {
   unsigned long long from = 40000;
   unsigned long long every = 50;
+  bool lags = false;
   bool usage_ok = argc >= 2 && argc % 2 == 0;
   for (int a = 2; usage_ok && a + 1 < argc; a += 2) {
     char* end = nullptr;
@@ -40,12 +43,15 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[a], "--every") == 0) {
       usage_ok = usage_ok && v > 0;
       every = v;
+    } else if (std::strcmp(argv[a], "--lags") == 0) {
+      usage_ok = usage_ok && v <= 1;
+      lags = v == 1;
     } else {
       usage_ok = false;
     }
   }
   if (!usage_ok) {
-    std::fprintf(stderr, "usage: ii_similarities SEED [--from SAMPLE] [--every SAMPLES (> 0)]\n");
+    std::fprintf(stderr, "usage: ii_similarities SEED [--from SAMPLE] [--every SAMPLES (> 0)] [--lags 0|1]\n");
     return 2;
   }
   const std::uint64_t seed = std::strtoull(argv[1], nullptr, 10);
@@ -79,6 +85,11 @@ int main(int argc, char** argv) {
     const std::span<const float> r = est.similarities();
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = i + 1; j < n; ++j) std::printf(" %.4f", static_cast<double>(r[i * n + j]));
+    }
+    if (lags && est.smoothed() != nullptr) {
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = i + 1; j < n; ++j) std::printf(" %d", est.smoothed()->peak_lag(i, j));
+      }
     }
     std::putchar('\n');
   }

@@ -113,6 +113,10 @@ TEST(TargetOptions, SimilarityDistancesFollowTheMethodAndOverrideIt) {
   EXPECT_EQ(parse("image.elf --split-margin 1.5").options.config.split_margin, 1.5f);
   EXPECT_EQ(parse("image.elf --split-margin 0 --method robust").options.config.split_margin, 0.0f);
   EXPECT_EQ(parse("image.elf --split-margin 0x3f000000").options.config.split_margin, 0.5f);
+  EXPECT_EQ(parse("image.elf").options.config.similarity_lag_step, 1U);
+  EXPECT_EQ(parse("image.elf --similarity-lag-step 4 --method robust").options.config.similarity_lag_step, 4U);
+  EXPECT_FALSE(parse("image.elf --similarity-lag-step four").ok);
+  EXPECT_FALSE(parse("image.elf --similarity-lag-step -1").ok);
 }
 
 TEST(TargetOptions, EveryOption) {

@@ -11,8 +11,9 @@
 # copy of the stream with gaps, missing samples and malformed rows punched in. The
 # robust method (the programs' default: confident TDOAs, smoothed-curve similarity with
 # null pairs, stress refinement, similarity and zero-lag blends, path completion), on
-# the large image since its smoothed curves do not fit the I-a and I-b arenas: I-a, the
-# 3-D K 5 case and the damaged I-a stream; and Experiment II (24 sensors, w 80, T 120)
+# the large image since its smoothed curves do not fit the I-a and I-b arenas: I-a, I-a
+# with the smoothed curves at every 4th lag (--similarity-lag-step 4), the 3-D K 5 case
+# and the damaged I-a stream; and Experiment II (24 sensors, w 80, T 120)
 # for 20,000 steps, long enough for the null-pair threshold and the clustering's split
 # hysteresis to act (about 20 s under QEMU).
 # Configures and builds what is missing: build/host-release (target bodyschema) and
@@ -134,6 +135,7 @@ compare ib bodyschema_fw_mps2_an386_ib "$stream" paper --window 80 --max-lag 200
 compare 3d_k5 bodyschema_fw_mps2_an386 "$stream" paper --dims 3 --every 5 --learning-rate 0.002 --epsilon 0.05
 compare ia_damaged bodyschema_fw_mps2_an386_ia "$damaged" paper
 compare ia_robust bodyschema_fw_mps2_an386 "$stream" robust
+compare ia_robust_lag4 bodyschema_fw_mps2_an386 "$stream" robust --similarity-lag-step 4
 compare 3d_k5_robust bodyschema_fw_mps2_an386 "$stream" robust --dims 3 --every 5 --learning-rate 0.002 --epsilon 0.05
 compare ia_damaged_robust bodyschema_fw_mps2_an386 "$damaged" robust
 ii_stream="$work/ii_two_robots_20000.csv"

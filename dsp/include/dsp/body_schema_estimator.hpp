@@ -95,7 +95,8 @@ class BodySchemaEstimator {
                                       uses_split_margin(c)) +
            (c.similarity == Similarity::smoothed_curve
                 ? arena_bytes<std::byte>(sizeof(SmoothedCorrelation)) +
-                      SmoothedCorrelation::required_bytes(c.sensor_count, c.max_lag)
+                      SmoothedCorrelation::required_bytes(c.sensor_count, c.max_lag,
+                                                          c.similarity_lag_step)
                 : 0) +
            (uses_null(c) ? arena_bytes<std::byte>(sizeof(NullSimilarity)) +
                                NullSimilarity::required_bytes(c)

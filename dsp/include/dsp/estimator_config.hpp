@@ -92,6 +92,16 @@ struct EstimatorConfig {
   /// makes them more like a map of dims dimensions (ZeroLagDistance; beyond the paper).
   /// Needs Similarity::smoothed_curve. The robust method sets it.
   bool zero_lag_distances = false;
+  /// s, lags between the points of the smoothed curves (Similarity::smoothed_curve and
+  /// its null pairs; ignored otherwise): they keep d = -k s, ..., 0, ..., k s with
+  /// k = floor(T / s), 2k + 1 points per pair instead of 2T + 1, so about 1/s of the
+  /// memory and of the fold's work. The fold is lag by lag, so every point kept is
+  /// bit for bit the one s = 1 holds; the similarity is the peak over the points kept.
+  /// Light signals are smooth, so a coarse curve peaks almost as high: at s = 4 the
+  /// I-a maps and the Experiment II partitions are nearly unchanged
+  /// (docs/REPRODUCTION.md, "Coarser lags for the smoothed curves"). In [1, T]; 1 keeps
+  /// every lag (the default).
+  std::uint16_t similarity_lag_step = 1;
   /// Split hysteresis of the clustering, in standard deviations of the null pool
   /// (NullSimilarity::spread()): once the null threshold epsilon is ready, a link that
   /// has lasted 1/lambda_s clustering updates in a row is kept while R-hat > epsilon -
@@ -100,8 +110,8 @@ struct EstimatorConfig {
   /// otherwise. 0: off. The robust method sets kSplitMargin. In [0, 4].
   float split_margin = 0.0f;
   // (Fields ordered so the struct has as little padding as it can: it is copied into
-  // every estimator, and the I-a microcontroller image counts its bytes. The 2 bytes of
-  // padding between zero_lag_distances and split_margin are free for the next flags.)
+  // every estimator, and the I-a microcontroller image counts its bytes.
+  // similarity_lag_step took the 2 bytes of padding before split_margin.)
 };
 
 /// The two methods the programs offer, as bundles of the choices above.
@@ -160,6 +170,9 @@ constexpr void apply_method(EstimatorConfig& c, Method m) {
   }
   if (c.mds_iterations < 1) return Status::mds_iterations_zero;
   if (!(c.split_margin >= 0.0f && c.split_margin <= 4.0f)) return Status::split_margin_invalid;
+  if (c.similarity_lag_step < 1 || c.similarity_lag_step > c.max_lag) {
+    return Status::similarity_lag_step_invalid;
+  }
   if (c.zero_lag_distances && c.similarity != Similarity::smoothed_curve) {
     return Status::zero_lag_needs_smoothed_curve;
   }

@@ -75,7 +75,7 @@ class NullSimilarity {
            arena_bytes<std::byte>(n * sizeof(LagCovariance)) +     // the pairs' sums
            arena_bytes<std::byte>(n * sizeof(SmoothedCorrelation)) +
            n * (LagCovariance::required_bytes(pair_config(c)) +
-                SmoothedCorrelation::required_bytes(2, c.max_lag)) +
+                SmoothedCorrelation::required_bytes(2, c.max_lag, c.similarity_lag_step)) +
            arena_bytes<float>(lag_stride(c.max_lag)) +             // R(d) scratch
            arena_bytes<std::uint32_t>(n);                          // evaluations per pair
   }

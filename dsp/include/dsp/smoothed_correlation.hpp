@@ -23,9 +23,16 @@
 // The argmax of A/B over d is a smoothed TDOA too (peak_lag), but it is not used for
 // distances: the delay's sign flips whenever the motion reverses.
 //
-// Memory: 2 floats per pair and lag: pair_count(n) lag_stride(T) 8 bytes, plus one
-// scratch row and one float per pair (I-a: n 12, T 90: 97,152 B; II: n 24, T 120:
-// 547,232 B; n 64, T 90: 2.97 MB) -- too much for the 64 KiB I-a microcontroller
+// Coarser lags (EstimatorConfig::similarity_lag_step s): the curve keeps only the points
+// d = -k s, ..., 0, ..., k s, k = floor(T / s). The fold is lag by lag, so each point
+// kept holds exactly what it holds at s = 1; the peak is searched over the points kept
+// (the same rule, on 2k + 1 points), and peak_lag() is in samples, a multiple of s.
+//
+// Memory, required_bytes(): 2 floats per pair and point, pair_count(n) lag_stride(k)
+// 8 bytes, plus one row of the partner's sd, one gathered row of R when s > 1, and a
+// float and an int16 per pair. I-a (n 12, T 90): 98,336 B at s = 1, 26,176 B at s = 4;
+// II (n 24, T 120): 550,272 B and 143,520 B; n 64, T 90: 2.98 MB and 0.79 MB. Even at
+// s = 8 (13,312 B) the estimator is then above the 64 KiB of the I-a microcontroller
 // image, which keeps the paper's method (docs/FIRMWARE.md).
 // Cost per pair evaluation: O(2T+1): about 14 float operations per lag for the fold
 // and the local maxima, plus one comparison per local maximum (dsp/src/
@@ -47,16 +54,29 @@ namespace bodyschema::dsp {
 
 class SmoothedCorrelation {
  public:
+  /// k: the curve's points are d = -k s .. k s (s = lag_step, 1 <= s <= max_lag; an
+  /// invalid s = 0, which init() and validate() refuse, counts as 1 here so that sizing
+  /// a bad configuration cannot divide by zero).
+  [[nodiscard]] static constexpr std::size_t half_points(std::size_t max_lag,
+                                                         std::size_t lag_step) {
+    return lag_step > 0 ? max_lag / lag_step : max_lag;
+  }
   [[nodiscard]] static constexpr std::size_t required_bytes(std::size_t sensors,
-                                                            std::size_t max_lag) {
-    const std::size_t rows = pair_count(sensors) * lag_stride(max_lag);
-    return 2 * arena_bytes<float>(rows) +                 // A and B per pair and lag
-           arena_bytes<float>(lag_stride(max_lag)) +      // the partner's sd_j(d)
+                                                            std::size_t max_lag,
+                                                            std::size_t lag_step = 1) {
+    const std::size_t stride = lag_stride(half_points(max_lag, lag_step));
+    const std::size_t rows = pair_count(sensors) * stride;
+    return 2 * arena_bytes<float>(rows) +                 // A and B per pair and point
+           arena_bytes<float>(stride) +                   // the partner's sd_j(d)
+           (lag_step > 1 ? arena_bytes<float>(stride) : 0) +  // R(d) at the points
            arena_bytes<float>(pair_count(sensors)) +      // S per pair
            arena_bytes<std::int16_t>(pair_count(sensors));  // peak lag per pair
   }
 
-  bool init(std::size_t sensors, std::size_t max_lag, float rate, Arena& arena);
+  /// lag_step: s in [1, max_lag] (EstimatorConfig::similarity_lag_step; the estimator
+  /// validates it). False when the arena is too small or s is outside that range.
+  bool init(std::size_t sensors, std::size_t max_lag, std::size_t lag_step, float rate,
+            Arena& arena);
 
   /// Folds one evaluation of pair (i, j) into its smoothed curve and returns the new
   /// S_ij. `r` is R(d) of this evaluation (index d + T, 2T + 1 values), `reference_inv`
@@ -76,8 +96,13 @@ class SmoothedCorrelation {
   /// A(0) / B(0): the smoothed correlation at d = 0 (0 before the first evaluation;
   /// ZeroLagDistance's cue).
   [[nodiscard]] float zero_lag(std::size_t i, std::size_t j) const;
-  /// The smoothed curve A(d) / B(d) of pair (i, j) into `out` (2T + 1 values; tools).
+  /// The smoothed curve A(d) / B(d) of pair (i, j) into `out`: points() values, for
+  /// d = -k s, ..., k s (at s = 1 all 2T + 1 lags; tools).
   void curve(std::size_t i, std::size_t j, std::span<float> out) const;
+  /// 2k + 1: the points of each curve.
+  [[nodiscard]] std::size_t points() const { return lags_; }
+  /// s: lags between the points.
+  [[nodiscard]] std::size_t lag_step() const { return lag_step_; }
 
  private:
   void prepare_partner(const PartnerWindow& partner);
@@ -87,9 +112,12 @@ class SmoothedCorrelation {
   std::span<float> partner_sd_{};
   std::span<float> similarity_{};
   std::span<std::int16_t> peak_lag_{};
-  std::size_t lags_ = 0;
+  std::span<float> gathered_{};  // R(d) at the points, s > 1 only
+  std::size_t lags_ = 0;         // 2k + 1 points
   std::size_t stride_ = 0;
-  std::size_t max_lag_ = 0;
+  std::size_t half_ = 0;         // k: the point of d = 0
+  std::size_t max_lag_ = 0;      // T: R's index of d = 0
+  std::size_t lag_step_ = 1;     // s
   float rate_ = 0.0f;
   std::size_t partner_sensor_ = 0;
   std::int64_t partner_reference_ = -1;

@@ -27,6 +27,7 @@ enum class Status : std::uint8_t {
   arena_misaligned,      ///< the caller's buffer is not aligned to kArenaAlignment
   zero_lag_needs_smoothed_curve,  ///< zero_lag_distances reads the smoothed curves (similarity)
   split_margin_invalid,  ///< split_margin (null standard deviations) must lie in [0, 4]
+  similarity_lag_step_invalid,  ///< similarity_lag_step must lie in [1, max_lag]
 };
 
 /// Short, stable, human-readable text for a status ("window (w) must be >= 2").

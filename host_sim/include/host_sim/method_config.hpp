@@ -28,6 +28,7 @@ namespace bodyschema::host_sim {
   if (m.two_link_merges >= 0) c.two_link_merges = m.two_link_merges == 1;
   if (m.zero_lag_distances >= 0) c.zero_lag_distances = m.zero_lag_distances == 1;
   if (m.split_margin >= 0.0) c.split_margin = static_cast<float>(m.split_margin);
+  c.similarity_lag_step = m.similarity_lag_step;
   return c;
 }
 

@@ -70,6 +70,10 @@ struct MethodParameters {
   /// deviations (dsp/clustering.hpp), in [0, 4]; negative: the variant's own (robust
   /// dsp::kSplitMargin, paper 0).
   double split_margin = -1.0;
+  /// [method] similarity_lag_step: lags between the points of the smoothed correlation
+  /// curves (dsp::EstimatorConfig::similarity_lag_step), in [1, max_lag]; 1 keeps every
+  /// lag.
+  std::uint16_t similarity_lag_step = 1;
 };
 
 struct LightParameters {
