@@ -6,7 +6,8 @@
 //
 // BM_Incremental/<shape>/<cache>/<method>: cache 1 turns on EstimatorConfig::window_cache
 // (more memory, identical results); method 0 is the paper's, 1 the host programs' robust
-// default, 2 the paper's with confident TDOAs. The closing table needs BM_BatchEveryTen
+// default, 2 the paper's with confident TDOAs, 3 the robust default with the smoothed
+// curves at every 4th lag (EstimatorConfig::similarity_lag_step). The closing table needs BM_BatchEveryTen
 // in the run (it is the ratios' denominator). The closing table divides the batch
 // per-sample CPU time by the incremental ones (medians when repetitions are asked for).
 #include <benchmark/benchmark.h>
@@ -46,7 +47,7 @@ std::vector<std::vector<std::uint16_t>> make_frames(std::size_t n, std::size_t c
 // method 0: the paper's (eq. 7 TDOAs, eq. 8 similarity: what issue 2's goals are about);
 // 1: the host programs' robust default (confident TDOAs, smoothed-curve similarity and
 // its null pairs); 2: the paper's similarity with confident TDOAs (what the TDOA rule
-// alone costs).
+// alone costs); 3: the robust default with similarity_lag_step = 4.
 EstimatorConfig config_of(const Shape& s, bool window_cache = false, int method = 0) {
   EstimatorConfig c;
   c.sensor_count = s.n;
@@ -54,8 +55,10 @@ EstimatorConfig config_of(const Shape& s, bool window_cache = false, int method 
   c.max_lag = s.t;
   c.window_cache = window_cache;
   bodyschema::dsp::apply_method(
-      c, method == 1 ? bodyschema::dsp::Method::robust : bodyschema::dsp::Method::paper);
+      c, method == 1 || method == 3 ? bodyschema::dsp::Method::robust
+                                    : bodyschema::dsp::Method::paper);
   if (method == 2) c.tdoa = bodyschema::dsp::TdoaRule::confident;
+  if (method == 3) c.similarity_lag_step = 4;
   return c;
 }
 
@@ -84,7 +87,10 @@ void BM_Incremental(benchmark::State& state) {
   state.counters["state_KiB"] = static_cast<double>(bytes) / 1024.0;
   state.SetLabel(std::string("n=") + std::to_string(s.n) + " w=" + std::to_string(s.w) +
                  " T=" + std::to_string(s.t) + (c.window_cache ? " cache" : "") +
-                 (state.range(2) == 1 ? " robust" : state.range(2) == 2 ? " paper+confident" : " paper") +
+                 (state.range(2) == 1   ? " robust"
+                  : state.range(2) == 2 ? " paper+confident"
+                  : state.range(2) == 3 ? " robust lag-step=4"
+                                        : " paper") +
                  " kernel=" + bodyschema::dsp::detail::lag_kernel_name());
 }
 
@@ -205,7 +211,7 @@ void BM_ZeroLagSelect(benchmark::State& state) {
   state.SetLabel("n=" + std::to_string(n) + " weight=" + std::to_string(zero_lag.weight()));
 }
 
-BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Incremental)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchEveryTen)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MdsUpdate)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StressRefine)->Arg(12)->Arg(64)->Unit(benchmark::kMicrosecond);
@@ -234,16 +240,16 @@ class RatioReporter : public benchmark::ConsoleReporter {
   void Finalize() override {
     ConsoleReporter::Finalize();
     std::printf("\nmicroseconds per sample (ratio: batch / incremental)\n");
-    std::printf("%-18s %12s %7s %12s %7s %12s %7s %12s %7s %12s\n", "configuration", "paper",
-                "ratio", "paper+cache", "ratio", "robust", "ratio", "+confident", "ratio",
-                "batch/10");
+    std::printf("%-18s %12s %7s %12s %7s %12s %7s %12s %7s %12s %7s %12s\n", "configuration",
+                "paper", "ratio", "paper+cache", "ratio", "robust", "ratio", "robust s=4", "ratio",
+                "+confident", "ratio", "batch/10");
     for (const auto& [idx, batch] : batch_) {
       const Shape s = kShapes[idx];
       char label[64];
       std::snprintf(label, sizeof label, "n=%u w=%u T=%u", s.n, s.w, s.t);
       std::printf("%-18s", label);
       for (const auto& key :
-           {std::array<int, 3>{idx, 0, 0}, {idx, 1, 0}, {idx, 0, 1}, {idx, 0, 2}}) {
+           {std::array<int, 3>{idx, 0, 0}, {idx, 1, 0}, {idx, 0, 1}, {idx, 0, 3}, {idx, 0, 2}}) {
         const auto it = incremental_.find(key);
         const double us = it == incremental_.end() ? 0.0 : it->second;
         std::printf(" %12.3f %6.0fx", us, us > 0 ? batch / us : 0.0);
