@@ -23,7 +23,9 @@ add_library(bodyschema_dsp STATIC
   src/body_schema_estimator.cpp
 )
 add_library(bodyschema::dsp ALIAS bodyschema_dsp)
-target_include_directories(bodyschema_dsp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set_target_properties(bodyschema_dsp PROPERTIES EXPORT_NAME dsp)
+target_include_directories(bodyschema_dsp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(bodyschema_dsp PUBLIC cxx_std_20)
 target_compile_options(bodyschema_dsp PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS}
   # The hot loops are written to vectorise; -O2 alone uses only the very-cheap model.
@@ -34,7 +36,9 @@ target_compile_options(bodyschema_dsp PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYS
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/metrics.cpp)
   add_library(bodyschema_metrics STATIC src/metrics.cpp)
   add_library(bodyschema::metrics ALIAS bodyschema_metrics)
-  target_include_directories(bodyschema_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  set_target_properties(bodyschema_metrics PROPERTIES EXPORT_NAME metrics)
+  target_include_directories(bodyschema_metrics PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                       $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(bodyschema_metrics PUBLIC Eigen3::Eigen)
   target_compile_definitions(bodyschema_metrics PRIVATE EIGEN_NO_MALLOC)
   target_compile_options(bodyschema_metrics PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS})

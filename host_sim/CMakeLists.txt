@@ -1,8 +1,9 @@
 # host_sim/: the paper's experiments as a simulated SampleSource (host only).
 #
-# The scenario files are looked up by name in BODYSCHEMA_SCENARIO_DIR, compiled into the
-# library; point it at the installed copy (share/bodyschema/scenarios) when packaging.
-# At run time the environment variable of the same name overrides it.
+# The scenario files are looked up by name in an installed program's
+# <prefix>/share/bodyschema/scenarios (beside its bin/), else in BODYSCHEMA_SCENARIO_DIR,
+# compiled into the library (the source tree's copy). At run time the environment
+# variable of the same name overrides both.
 find_package(tomlplusplus 3 REQUIRED)
 
 set(BODYSCHEMA_SCENARIO_DIR "${CMAKE_CURRENT_SOURCE_DIR}/scenarios"

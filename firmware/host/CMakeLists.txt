@@ -16,3 +16,8 @@ add_executable(bodyschema main.cpp)
 target_link_libraries(bodyschema PRIVATE bodyschema::app bodyschema::host_sim
   bodyschema::hal_replay bodyschema::candump bodyschema::host_report CLI11::CLI11)
 bodyschema_warnings(bodyschema)
+if(BODYSCHEMA_INSTALL)
+  # <prefix>/bin/bodyschema; its scenarios go to <prefix>/share/bodyschema/scenarios
+  # (host_sim/CMakeLists.txt), where it finds them once the source tree is gone.
+  install(TARGETS bodyschema RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

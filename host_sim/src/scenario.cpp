@@ -595,6 +595,16 @@ std::filesystem::path scenario_dir() {
   if (const char* env = std::getenv("BODYSCHEMA_SCENARIO_DIR"); env != nullptr && *env != '\0') {
     return env;
   }
+  // An installed program's own copy first: <prefix>/bin/bodyschema reads
+  // <prefix>/share/bodyschema/scenarios. A program in the build tree has none there and
+  // reads the source tree's, as configured.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed =
+        exe.parent_path().parent_path() / "share" / "bodyschema" / "scenarios";
+    if (std::filesystem::is_directory(installed, ec)) return installed;
+  }
   return BODYSCHEMA_SCENARIO_DIR;
 }
 

@@ -1,0 +1,46 @@
+# cmake -P script for the package_consumer test (tests/package/CMakeLists.txt): install,
+# configure the consumer against the prefix alone, build it, run it. Each step's failure
+# names the step and shows its output.
+file(REMOVE_RECURSE ${WORK_DIR})
+set(prefix ${WORK_DIR}/prefix)
+
+function(step name)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "package_consumer: ${name} failed (${rc}):\n${out}\n${err}")
+  endif()
+  message(STATUS "package_consumer: ${name}: ok")
+  set(step_output "${out}" PARENT_SCOPE)
+endfunction()
+
+step(install ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
+foreach(f lib/cmake/bodyschema/bodyschemaConfig.cmake include/dsp/body_schema_estimator.hpp
+          include/hal/sample_source.hpp include/app/application.hpp)
+  if(NOT EXISTS ${prefix}/${f})
+    message(FATAL_ERROR "package_consumer: the install has no ${f}")
+  endif()
+endforeach()
+# Only the prefix on the search path: nothing of the source or build tree is visible.
+step(configure ${CMAKE_COMMAND} -S ${CONSUMER_DIR} -B ${WORK_DIR}/build -G ${GENERATOR}
+     -DCMAKE_CXX_COMPILER=${CXX_COMPILER} -DCMAKE_BUILD_TYPE=Release
+     -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF)
+step(build ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
+step(run ${WORK_DIR}/build/sweep_consumer)
+message(STATUS "${step_output}")
+# The installed command line reads its installed scenarios, not the source tree's: a
+# scenario that exists only in the prefix runs.
+if(EXISTS ${prefix}/bin/bodyschema)
+  foreach(f share/bodyschema/scenarios/ia_avoid.toml share/doc/bodyschema/LICENSE)
+    if(NOT EXISTS ${prefix}/${f})
+      message(FATAL_ERROR "package_consumer: the install has no ${f}")
+    endif()
+  endforeach()
+  file(READ ${prefix}/share/bodyschema/scenarios/ia_avoid.toml text)
+  string(REPLACE "name = \"ia_avoid\"" "name = \"installed_only\"" text "${text}")
+  file(WRITE ${prefix}/share/bodyschema/scenarios/installed_only.toml "${text}")
+  step(installed_cli ${CMAKE_COMMAND} -E env --unset=BODYSCHEMA_SCENARIO_DIR
+       ${prefix}/bin/bodyschema run installed_only --steps 200 --no-progress)
+  if(NOT step_output MATCHES "installed_only")
+    message(FATAL_ERROR "package_consumer: bodyschema run installed_only printed no result:\n${step_output}")
+  endif()
+endif()
