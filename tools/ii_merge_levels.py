@@ -2,6 +2,7 @@
 """Experiment II: would a merge rule on m cross links at a lower level rejoin sooner?
 
     tools/ii_merge_levels.py [--seeds 1-10] [--links 1,2,3,5,10] [--approach M] [--matching]
+                             [--lag-step S]
                              [--program build/host-release/tests/integration/ii_similarities]
 
 The clustering threshold is epsilon = mean + q sd of the null pool, q = sqrt(2 ln P) for
@@ -26,6 +27,9 @@ NullSimilarity::kUndecidable, which epsilon does not reach in Experiment II).
 --matching counts the links above the level that share no sensor (a maximum matching
 between K1's and K2's sensors) instead of all of them: links through one sensor all
 carry that sensor's signal, so they are not independent evidence.
+
+--lag-step S runs the estimator with its smoothed curves at every S-th lag
+(EstimatorConfig::similarity_lag_step; the "estimator" row and the similarities both).
 
 --approach M adds, per seed, where the robots were: the median distance between their
 centres while free, the last free-phase row the rule m = M joins them, and their closest
@@ -55,8 +59,9 @@ def seeds_arg(text):
     return out
 
 
-def run(program, seed):
-    text = subprocess.run([program, str(seed)], check=True, capture_output=True, text=True).stdout
+def run(program, seed, lag_step=None):
+    extra = ["--lag-step", str(lag_step)] if lag_step else []
+    text = subprocess.run([program, str(seed)] + extra, check=True, capture_output=True, text=True).stdout
     rows = []
     for line in text.splitlines():
         f = line.split()
@@ -110,6 +115,7 @@ def main():
     ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("1-10"))
     ap.add_argument("--links", default="1,2,3,5,10")
     ap.add_argument("--approach", type=int, default=0, help="m of the rule whose free-phase joins are located")
+    ap.add_argument("--lag-step", type=int, default=None, help="the smoothed curves' lag step S (default: the scenario's)")
     ap.add_argument("--matching", action="store_true",
                     help="count links with no sensor in common (a maximum matching), not all links")
     ap.add_argument("--program", default="build/host-release/tests/integration/ii_similarities")
@@ -120,6 +126,10 @@ def main():
         sys.exit(f"ii_merge_levels: --links {args.links}: not a list of integers")
     if any(not 1 <= m <= len(CROSS) for m in links + ([args.approach] if args.approach else [])):
         sys.exit(f"ii_merge_levels: --links {args.links}: each m must be in 1..{len(CROSS)} (the cross links)")
+    if args.matching and any(m > HALF for m in links + ([args.approach] if args.approach else [])):
+        sys.exit(f"ii_merge_levels: --links {args.links} with --matching: a matching has at most {HALF} links")
+    if args.lag_step is not None and args.lag_step < 1:
+        sys.exit(f"ii_merge_levels: --lag-step {args.lag_step}: must be at least 1")
     program = pathlib.Path(args.program)
     if not program.is_absolute():
         program = pathlib.Path(__file__).resolve().parent.parent / program
@@ -127,7 +137,7 @@ def main():
     if not program.is_file():
         sys.exit(f"ii_merge_levels: {args.program} not found (cmake --build --preset host-release --target ii_similarities)")
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
-        runs = dict(zip(args.seeds, pool.map(lambda s: run(args.program, s), args.seeds)))
+        runs = dict(zip(args.seeds, pool.map(lambda s: run(args.program, s, args.lag_step), args.seeds)))
 
     def joined(row, m):
         _, eps, sd, q, _, s = row[:6]

@@ -27,8 +27,9 @@
 
 namespace bodyschema::dsp::detail {
 
-/// Folds R into A and B (lags = 2T + 1 values each, max_lag = T) and returns the l of the
-/// peak, or `lags` when the curve has no interior local maximum.
+/// Folds R into A and B (lags = 2k + 1 points each, max_lag = k, the point of d = 0;
+/// k = T without a lag step, SmoothedCorrelation) and returns the l of the peak, or
+/// `lags` when the curve has no interior local maximum.
 using SmoothedKernel = std::size_t (*)(float* a, float* b, const float* r,
                                        const float* partner_sd, float sd_i, float rate,
                                        std::size_t lags, std::size_t max_lag);

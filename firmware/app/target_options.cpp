@@ -234,7 +234,7 @@ bool parse_target_options(std::span<char> command_line, TargetOptions& out,
                         "' is outside [0, 4] (null standard deviations)");
       }
     } else if (option == "--similarity-lag-step") {
-      ok = parse_integer(value, c.similarity_lag_step);
+      ok = parse_integer(value, c.similarity_lag_step) && c.similarity_lag_step >= 1;
     } else if (option == "--dims") {
       ok = parse_integer(value, c.dims);
     } else if (option == "--learning-rate") {

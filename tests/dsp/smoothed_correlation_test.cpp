@@ -139,6 +139,17 @@ TEST(SmoothedCorrelation, CoarserLagsKeepEveryPointBitForBit) {
   EXPECT_FALSE(sc.init(2, 20, 0, 0.01f, arena));
   EXPECT_FALSE(sc.init(2, 20, 21, 0.01f, arena));
   EXPECT_LT(SmoothedCorrelation::required_bytes(12, 90, 4), SmoothedCorrelation::required_bytes(12, 90) / 3);
+  // init() takes exactly required_bytes() from the arena, for every s.
+  for (const std::size_t n : {2U, 12U}) {
+    for (std::size_t s = 1; s <= 90; ++s) {
+      const std::size_t bytes = SmoothedCorrelation::required_bytes(n, 90, s);
+      std::vector<std::byte> m(bytes + 64);
+      Arena exact(aligned(m, bytes));
+      SmoothedCorrelation c;
+      ASSERT_TRUE(c.init(n, 90, s, 0.01f, exact)) << n << " " << s;
+      EXPECT_EQ(exact.used(), bytes) << n << " " << s;
+    }
+  }
 }
 
 TEST(SmoothedCorrelation, IndependentSignalsFallWhileTheSmoothedPeakRStaysHigh) {

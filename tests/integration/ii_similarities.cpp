@@ -2,7 +2,7 @@
 // offline (tools/ii_merge_levels.py reads its output; the numbers are in
 // docs/REPRODUCTION.md, "Experiment II", "Session 10: m links at the m-th extreme level").
 //
-//   ii_similarities SEED [--from SAMPLE] [--every SAMPLES] [--lags 1]
+//   ii_similarities SEED [--from SAMPLE] [--every SAMPLES] [--lags 1] [--lag-step S]
 //
 // From sample SAMPLE (default 40,000) on, every SAMPLES (default 50) samples, prints one
 // line: `sample epsilon spread quantile distance shadowed labels s_0_1 s_0_2 ... s_22_23`,
@@ -11,7 +11,8 @@
 // the number of sensors in a shadow in the last frame (SimulatedSource), the estimator's
 // cluster label of each sensor as one letter ('A' + label), and the similarity R-hat of
 // every pair i < j in row order; with --lags 1, then the signed lag d at the peak of each
-// pair's smoothed curve (SmoothedCorrelation::peak_lag), in the same order. A measuring
+// pair's smoothed curve (SmoothedCorrelation::peak_lag), in the same order. --lag-step S
+// sets EstimatorConfig::similarity_lag_step (default: the scenario's). A measuring
 // program, not a test.
 #include <bit>
 #include <cmath>
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   unsigned long long from = 40000;
   unsigned long long every = 50;
   bool lags = false;
+  unsigned long long lag_step = 0;  // 0: the scenario's
   bool usage_ok = argc >= 2 && argc % 2 == 0;
   for (int a = 2; usage_ok && a + 1 < argc; a += 2) {
     char* end = nullptr;
@@ -46,17 +48,21 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[a], "--lags") == 0) {
       usage_ok = usage_ok && v <= 1;
       lags = v == 1;
+    } else if (std::strcmp(argv[a], "--lag-step") == 0) {
+      usage_ok = usage_ok && v >= 1 && v <= 1024;
+      lag_step = v;
     } else {
       usage_ok = false;
     }
   }
   if (!usage_ok) {
-    std::fprintf(stderr, "usage: ii_similarities SEED [--from SAMPLE] [--every SAMPLES (> 0)] [--lags 0|1]\n");
+    std::fprintf(stderr, "usage: ii_similarities SEED [--from SAMPLE] [--every SAMPLES (> 0)] [--lags 0|1] [--lag-step S (1-1024)]\n");
     return 2;
   }
   const std::uint64_t seed = std::strtoull(argv[1], nullptr, 10);
 
   host_sim::Scenario scenario = host_sim::load_scenario("ii_two_robots");
+  if (lag_step != 0) scenario.method.similarity_lag_step = static_cast<std::uint16_t>(lag_step);
   host_sim::SimulatedSource sim(scenario, seed);
   const dsp::EstimatorConfig c = host_sim::estimator_config(scenario.method, sim.sensor_count());
   const std::size_t bytes = dsp::BodySchemaEstimator::required_bytes(c);

@@ -117,6 +117,8 @@ TEST(TargetOptions, SimilarityDistancesFollowTheMethodAndOverrideIt) {
   EXPECT_EQ(parse("image.elf --similarity-lag-step 4 --method robust").options.config.similarity_lag_step, 4U);
   EXPECT_FALSE(parse("image.elf --similarity-lag-step four").ok);
   EXPECT_FALSE(parse("image.elf --similarity-lag-step -1").ok);
+  EXPECT_FALSE(parse("image.elf --similarity-lag-step 0").ok);
+  EXPECT_FALSE(parse("image.elf --similarity-lag-step 65536").ok);
 }
 
 TEST(TargetOptions, EveryOption) {

@@ -93,14 +93,15 @@ struct EstimatorConfig {
   /// Needs Similarity::smoothed_curve. The robust method sets it.
   bool zero_lag_distances = false;
   /// s, lags between the points of the smoothed curves (Similarity::smoothed_curve and
-  /// its null pairs; ignored otherwise): they keep d = -k s, ..., 0, ..., k s with
-  /// k = floor(T / s), 2k + 1 points per pair instead of 2T + 1, so about 1/s of the
-  /// memory and of the fold's work. The fold is lag by lag, so every point kept is
-  /// bit for bit the one s = 1 holds; the similarity is the peak over the points kept.
-  /// Light signals are smooth, so a coarse curve peaks almost as high: at s = 4 the
-  /// I-a maps and the Experiment II partitions are nearly unchanged
+  /// its null pairs; validated always, used only there): they keep d = -k s, ..., 0,
+  /// ..., k s with k = floor(T / s), 2k + 1 points per pair instead of 2T + 1, so about
+  /// 1/s of their memory and of the fold's work. The fold is lag by lag, so every point
+  /// kept is bit for bit the one s = 1 holds; the similarity is the peak over the points
+  /// kept. Light signals are smooth, so a coarse curve peaks almost as high: at s = 4
+  /// the I-a maps and the Experiment II partitions are nearly unchanged
   /// (docs/REPRODUCTION.md, "Coarser lags for the smoothed curves"). In [1, T]; 1 keeps
-  /// every lag (the default).
+  /// every lag (the default). Above T / 2 only d = -s, 0, s are left, and the one
+  /// possible interior peak is d = 0: the similarity is then the zero-lag value or 0.
   std::uint16_t similarity_lag_step = 1;
   /// Split hysteresis of the clustering, in standard deviations of the null pool
   /// (NullSimilarity::spread()): once the null threshold epsilon is ready, a link that

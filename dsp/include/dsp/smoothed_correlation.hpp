@@ -34,11 +34,11 @@
 // II (n 24, T 120): 550,272 B and 143,520 B; n 64, T 90: 2.98 MB and 0.79 MB. Even at
 // s = 8 (13,312 B) the estimator is then above the 64 KiB of the I-a microcontroller
 // image, which keeps the paper's method (docs/FIRMWARE.md).
-// Cost per pair evaluation: O(2T+1): about 14 float operations per lag for the fold
+// Cost per pair evaluation: O(2k+1): about 14 float operations per point for the fold
 // and the local maxima, plus one comparison per local maximum (dsp/src/
 // smoothed_kernels.hpp: the scalar definition and its bit-identical AVX2 variant,
-// chosen at run time); one division per lag of a partner per reference instant (the
-// partner's standard deviations).
+// chosen at run time), and at s > 1 one copy per point to gather R; one division per
+// point of a partner per reference instant (the partner's standard deviations).
 // Not interrupt-safe.
 #pragma once
 
