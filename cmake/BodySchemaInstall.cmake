@@ -5,12 +5,13 @@
 #   target_link_libraries(my_robot PRIVATE bodyschema::dsp)   # or ::app, ::hal, ::metrics
 #
 # bodyschema::dsp   the estimator core (dsp/include/dsp/*.hpp)
-# bodyschema::metrics  error metrics, eq. 11 and Procrustes (needs Eigen)
+# bodyschema::metrics  error metrics, eq. 11 and Procrustes
 # bodyschema::hal   the sample-source and schema-sink interfaces (header-only)
 # bodyschema::app   the firmware main loop (firmware::Application) and the schema text
 #
+# Components: find_package(bodyschema COMPONENTS dsp app) checks that those are there.
 # A cross build installs the same for its target (cmake --install build/arm-cortex-m4f
-# --prefix ...). The backends (SocketCAN, libgpiod, the boards), the simulator and the
+# --prefix ..., a prefix of its own). The backends (SocketCAN, libgpiod, the boards), the simulator and the
 # programs stay in the tree; tests/package builds a consumer against the installed tree.
 include(CMakePackageConfigHelpers)
 
@@ -20,16 +21,18 @@ if(TARGET bodyschema_metrics)
   list(APPEND bodyschema_exported bodyschema_metrics)
 endif()
 
+# Headers under include/bodyschema/ (dsp/, hal/, app/ there), so that a shared prefix or
+# sysroot with a vendor's hal/ does not clash; the exported include directory is
+# include/bodyschema, so #include "dsp/..." reads as in the tree.
 install(TARGETS ${bodyschema_exported} EXPORT bodyschemaTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/dsp/include/ ${PROJECT_SOURCE_DIR}/hal/include/
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bodyschema FILES_MATCHING PATTERN "*.hpp")
 install(FILES ${PROJECT_SOURCE_DIR}/firmware/app/application.hpp
               ${PROJECT_SOURCE_DIR}/firmware/app/schema_text.hpp
               ${PROJECT_SOURCE_DIR}/firmware/app/schema_text_sink.hpp
               ${PROJECT_SOURCE_DIR}/firmware/app/event_csv_sink.hpp
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/app)
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bodyschema/app)
 install(FILES ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/bodyschema)
 
 install(EXPORT bodyschemaTargets NAMESPACE bodyschema:: DESTINATION ${BODYSCHEMA_INSTALL_CMAKEDIR})

@@ -25,7 +25,7 @@ add_library(bodyschema_dsp STATIC
 add_library(bodyschema::dsp ALIAS bodyschema_dsp)
 set_target_properties(bodyschema_dsp PROPERTIES EXPORT_NAME dsp)
 target_include_directories(bodyschema_dsp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/bodyschema>)
 target_compile_features(bodyschema_dsp PUBLIC cxx_std_20)
 target_compile_options(bodyschema_dsp PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS}
   # The hot loops are written to vectorise; -O2 alone uses only the very-cheap model.
@@ -38,8 +38,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/metrics.cpp)
   add_library(bodyschema::metrics ALIAS bodyschema_metrics)
   set_target_properties(bodyschema_metrics PROPERTIES EXPORT_NAME metrics)
   target_include_directories(bodyschema_metrics PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-                                                       $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(bodyschema_metrics PUBLIC Eigen3::Eigen)
+                                                       $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/bodyschema>)
+  # Eigen is header-only and metrics.hpp does not include it: the installed package
+  # needs no Eigen.
+  target_link_libraries(bodyschema_metrics PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
   target_compile_definitions(bodyschema_metrics PRIVATE EIGEN_NO_MALLOC)
   target_compile_options(bodyschema_metrics PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS})
 endif()

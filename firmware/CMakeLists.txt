@@ -4,7 +4,7 @@ add_library(bodyschema_app STATIC app/application.cpp)
 add_library(bodyschema::app ALIAS bodyschema_app)
 set_target_properties(bodyschema_app PROPERTIES EXPORT_NAME app)
 target_include_directories(bodyschema_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/bodyschema>)
 target_link_libraries(bodyschema_app PUBLIC bodyschema::dsp bodyschema::hal)
 target_compile_options(bodyschema_app PRIVATE ${BODYSCHEMA_DSP_WARNINGS} ${BODYSCHEMA_DSP_FLAGS})
 

@@ -4,7 +4,7 @@ add_library(bodyschema_hal INTERFACE)
 add_library(bodyschema::hal ALIAS bodyschema_hal)
 set_target_properties(bodyschema_hal PROPERTIES EXPORT_NAME hal)
 target_include_directories(bodyschema_hal INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/bodyschema>)
 target_compile_features(bodyschema_hal INTERFACE cxx_std_20)
 # The schema a sink publishes is the estimator's output: its plain data types
 # (dsp::MorphologyEvent) come from dsp/.

@@ -1,9 +1,9 @@
 # host_sim/: the paper's experiments as a simulated SampleSource (host only).
 #
 # The scenario files are looked up by name in an installed program's
-# <prefix>/share/bodyschema/scenarios (beside its bin/), else in BODYSCHEMA_SCENARIO_DIR,
-# compiled into the library (the source tree's copy). At run time the environment
-# variable of the same name overrides both.
+# <DATADIR>/bodyschema/scenarios (found from its own bin/ on Linux), else in
+# BODYSCHEMA_SCENARIO_DIR, compiled into the library (the source tree's copy). At run
+# time the environment variable of the same name overrides both.
 find_package(tomlplusplus 3 REQUIRED)
 
 set(BODYSCHEMA_SCENARIO_DIR "${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
@@ -25,13 +25,19 @@ target_link_libraries(bodyschema_host_sim
   PUBLIC bodyschema::hal bodyschema::dsp Eigen3::Eigen
   PRIVATE tomlplusplus::tomlplusplus)
 target_compile_features(bodyschema_host_sim PUBLIC cxx_std_20)
+include(GNUInstallDirs)
+# Where an installed program finds the installed scenarios, relative to its own bin/.
+file(RELATIVE_PATH bodyschema_scenarios_from_bin ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/bodyschema/scenarios)
 target_compile_definitions(bodyschema_host_sim
-  PRIVATE BODYSCHEMA_SCENARIO_DIR="${BODYSCHEMA_SCENARIO_DIR}")
+  PRIVATE BODYSCHEMA_SCENARIO_DIR="${BODYSCHEMA_SCENARIO_DIR}"
+          BODYSCHEMA_INSTALLED_SCENARIOS="${bodyschema_scenarios_from_bin}")
 bodyschema_warnings(bodyschema_host_sim)
 
-include(GNUInstallDirs)
-install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bodyschema/scenarios
-        FILES_MATCHING PATTERN "*.toml")
+if(BODYSCHEMA_INSTALL)
+  install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bodyschema/scenarios
+          FILES_MATCHING PATTERN "*.toml")
+endif()
 
 # Programs built on the simulator: bodyschema-can-node, a virtual CAN sensor node.
 add_subdirectory(tools)

@@ -10,6 +10,9 @@
 #include <toml++/toml.h>
 #include <utility>
 
+#ifndef BODYSCHEMA_INSTALLED_SCENARIOS
+#define BODYSCHEMA_INSTALLED_SCENARIOS "../share/bodyschema/scenarios"
+#endif
 #ifndef BODYSCHEMA_SCENARIO_DIR
 #define BODYSCHEMA_SCENARIO_DIR "scenarios"
 #endif
@@ -596,13 +599,14 @@ std::filesystem::path scenario_dir() {
     return env;
   }
   // An installed program's own copy first: <prefix>/bin/bodyschema reads
-  // <prefix>/share/bodyschema/scenarios. A program in the build tree has none there and
-  // reads the source tree's, as configured.
+  // <prefix>/share/bodyschema/scenarios (the install's BINDIR to DATADIR, compiled in).
+  // A program in the build tree has none there and reads the source tree's, as
+  // configured. (/proc/self/exe: Linux; elsewhere the configured directory.)
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     const std::filesystem::path installed =
-        exe.parent_path().parent_path() / "share" / "bodyschema" / "scenarios";
+        (exe.parent_path() / BODYSCHEMA_INSTALLED_SCENARIOS).lexically_normal();
     if (std::filesystem::is_directory(installed, ec)) return installed;
   }
   return BODYSCHEMA_SCENARIO_DIR;

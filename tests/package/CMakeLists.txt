@@ -4,14 +4,23 @@
 # added to another project with add_subdirectory (tests/package/subdirectory), the same
 # program built from it (label "package").
 # Not in sanitizer builds: the installed libraries would need the consumer to link the
-# sanitizer runtimes too.
+# sanitizer runtimes too. There the tests are registered to say so and skip (exit 77).
 if(BODYSCHEMA_SANITIZE OR NOT BODYSCHEMA_INSTALL)
-  message(STATUS "tests/package: skipped (BODYSCHEMA_SANITIZE=${BODYSCHEMA_SANITIZE}, BODYSCHEMA_INSTALL=${BODYSCHEMA_INSTALL})")
+  set(why "a sanitizer build (BODYSCHEMA_SANITIZE=${BODYSCHEMA_SANITIZE}) or no install rules (BODYSCHEMA_INSTALL=${BODYSCHEMA_INSTALL}): the package is tested in the release build")
+  foreach(name package_consumer package_subdirectory)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E env sh -c "echo '${name}: skipped: ${why}'; exit 77")
+    set_tests_properties(${name} PROPERTIES LABELS "package;integration" SKIP_RETURN_CODE 77)
+  endforeach()
   return()
 endif()
 add_test(NAME package_consumer
          COMMAND ${CMAKE_COMMAND}
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+                 -DBINDIR=${CMAKE_INSTALL_BINDIR}
+                 -DDATADIR=${CMAKE_INSTALL_DATADIR}
+                 -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR}
+                 -DWITH_CLI=$<TARGET_EXISTS:bodyschema>
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
                  -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DGENERATOR=${CMAKE_GENERATOR}
@@ -28,4 +37,5 @@ add_test(NAME package_subdirectory
                  -DGENERATOR=${CMAKE_GENERATOR}
                  -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/subdirectory_test.cmake)
-set_tests_properties(package_subdirectory PROPERTIES LABELS "package;integration" TIMEOUT 600)
+# Its nested build runs several compilers at once: ctest counts it as two.
+set_tests_properties(package_subdirectory PROPERTIES LABELS "package;integration" TIMEOUT 600 PROCESSORS 2)

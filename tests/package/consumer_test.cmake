@@ -14,32 +14,51 @@ function(step name)
 endfunction()
 
 step(install ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
-foreach(f lib/cmake/bodyschema/bodyschemaConfig.cmake include/dsp/body_schema_estimator.hpp
-          include/hal/sample_source.hpp include/app/application.hpp)
+set(include ${INCLUDEDIR}/bodyschema)
+foreach(f ${LIBDIR}/cmake/bodyschema/bodyschemaConfig.cmake ${include}/dsp/body_schema_estimator.hpp
+          ${include}/hal/sample_source.hpp ${include}/app/application.hpp)
   if(NOT EXISTS ${prefix}/${f})
     message(FATAL_ERROR "package_consumer: the install has no ${f}")
   endif()
 endforeach()
+# Every installed header compiles on its own against the installed tree: one
+# translation unit each, built with the consumer.
+file(GLOB_RECURSE headers RELATIVE ${prefix}/${include} ${prefix}/${include}/*.hpp)
+list(LENGTH headers header_count)
+if(header_count LESS 20)
+  message(FATAL_ERROR "package_consumer: only ${header_count} headers installed: ${headers}")
+endif()
+set(header_units "")
+foreach(h ${headers})
+  string(MAKE_C_IDENTIFIER ${h} id)
+  file(WRITE ${WORK_DIR}/headers/${id}.cpp "#include \"${h}\"\n")
+  list(APPEND header_units ${WORK_DIR}/headers/${id}.cpp)
+endforeach()
 # Only the prefix on the search path: nothing of the source or build tree is visible.
 step(configure ${CMAKE_COMMAND} -S ${CONSUMER_DIR} -B ${WORK_DIR}/build -G ${GENERATOR}
      -DCMAKE_CXX_COMPILER=${CXX_COMPILER} -DCMAKE_BUILD_TYPE=Release
-     -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF)
+     -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
+     "-DHEADER_UNITS=${header_units}")
 step(build ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
 step(run ${WORK_DIR}/build/sweep_consumer)
 message(STATUS "${step_output}")
 # The installed command line reads its installed scenarios, not the source tree's: a
-# scenario that exists only in the prefix runs.
-if(EXISTS ${prefix}/bin/bodyschema)
-  foreach(f share/bodyschema/scenarios/ia_avoid.toml share/doc/bodyschema/LICENSE)
+# scenario that exists only in the prefix runs. (WITH_CLI: the build has the program.)
+if(NOT EXISTS ${prefix}/${DATADIR}/doc/bodyschema/LICENSE)
+  message(FATAL_ERROR "package_consumer: the install has no ${DATADIR}/doc/bodyschema/LICENSE")
+endif()
+if(WITH_CLI)
+  set(scenarios ${prefix}/${DATADIR}/bodyschema/scenarios)
+  foreach(f ${BINDIR}/bodyschema ${DATADIR}/bodyschema/scenarios/ia_avoid.toml)
     if(NOT EXISTS ${prefix}/${f})
       message(FATAL_ERROR "package_consumer: the install has no ${f}")
     endif()
   endforeach()
-  file(READ ${prefix}/share/bodyschema/scenarios/ia_avoid.toml text)
+  file(READ ${scenarios}/ia_avoid.toml text)
   string(REPLACE "name = \"ia_avoid\"" "name = \"installed_only\"" text "${text}")
-  file(WRITE ${prefix}/share/bodyschema/scenarios/installed_only.toml "${text}")
+  file(WRITE ${scenarios}/installed_only.toml "${text}")
   step(installed_cli ${CMAKE_COMMAND} -E env --unset=BODYSCHEMA_SCENARIO_DIR
-       ${prefix}/bin/bodyschema run installed_only --steps 200 --no-progress)
+       ${prefix}/${BINDIR}/bodyschema run installed_only --steps 200 --no-progress)
   if(NOT step_output MATCHES "installed_only")
     message(FATAL_ERROR "package_consumer: bodyschema run installed_only printed no result:\n${step_output}")
   endif()

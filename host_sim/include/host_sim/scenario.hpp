@@ -263,8 +263,10 @@ class ScenarioError : public std::runtime_error {
   std::string problem_;
 };
 
-/// Where scenarios are looked up by name: $BODYSCHEMA_SCENARIO_DIR when set, else the
-/// directory compiled in (the BODYSCHEMA_SCENARIO_DIR CMake cache variable).
+/// Where scenarios are looked up by name: $BODYSCHEMA_SCENARIO_DIR when set; else, for an
+/// installed program on Linux, the scenarios installed with it (<prefix>/share/
+/// bodyschema/scenarios, found from /proc/self/exe); else the directory compiled in (the
+/// BODYSCHEMA_SCENARIO_DIR CMake cache variable, the source tree's).
 [[nodiscard]] std::filesystem::path scenario_dir();
 
 /// Names of the scenario files in scenario_dir(), sorted.

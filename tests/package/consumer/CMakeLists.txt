@@ -4,8 +4,22 @@
 cmake_minimum_required(VERSION 3.25)
 project(bodyschema_consumer LANGUAGES CXX)
 
-find_package(bodyschema 0.1 CONFIG REQUIRED)
+# A newer minor version is not this one (0.x: SameMinorVersion).
+find_package(bodyschema 0.2 CONFIG QUIET)
+if(bodyschema_FOUND)
+  message(FATAL_ERROR "find_package(bodyschema 0.2) accepted version ${bodyschema_VERSION}")
+endif()
+find_package(bodyschema 0.1 CONFIG REQUIRED COMPONENTS dsp hal app metrics)
 
 add_executable(sweep_consumer main.cpp)
 target_link_libraries(sweep_consumer PRIVATE bodyschema::app bodyschema::metrics)
 target_compile_options(sweep_consumer PRIVATE -Wall -Wextra -Werror)
+
+# HEADER_UNITS (the package test): one source per installed header, each including only
+# that header, compiled against the installed targets.
+if(HEADER_UNITS)
+  add_library(installed_headers OBJECT ${HEADER_UNITS})
+  target_link_libraries(installed_headers PRIVATE bodyschema::app bodyschema::metrics)
+  target_compile_options(installed_headers PRIVATE -Wall -Wextra -Werror)
+  add_dependencies(sweep_consumer installed_headers)
+endif()
