@@ -13,6 +13,26 @@ if(BODYSCHEMA_SANITIZE OR NOT BODYSCHEMA_INSTALL)
   endforeach()
   return()
 endif()
+if(CMAKE_CROSSCOMPILING)
+  # The cross build's package: a firmware project of someone else's, configured with the
+  # same toolchain file, builds the consumer image against it (not run: its startup and
+  # linker script would be a board's).
+  add_test(NAME package_consumer_cross
+           COMMAND ${CMAKE_COMMAND}
+                   -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                   -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+                   -DBINDIR=${CMAKE_INSTALL_BINDIR}
+                   -DDATADIR=${CMAKE_INSTALL_DATADIR}
+                   -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR}
+                   -DWITH_CLI=OFF
+                   -DTOOLCHAIN=${CMAKE_TOOLCHAIN_FILE}
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
+                   -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                   -DGENERATOR=${CMAKE_GENERATOR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
+  set_tests_properties(package_consumer_cross PROPERTIES LABELS "target;package" TIMEOUT 300)
+  return()
+endif()
 add_test(NAME package_consumer
          COMMAND ${CMAKE_COMMAND}
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}

@@ -35,11 +35,25 @@ foreach(h ${headers})
   list(APPEND header_units ${WORK_DIR}/headers/${id}.cpp)
 endforeach()
 # Only the prefix on the search path: nothing of the source or build tree is visible.
+# TOOLCHAIN (the cross build): the consumer is configured with the same toolchain file
+# and its image is built, not run.
+if(TOOLCHAIN)
+  set(compiler -DCMAKE_TOOLCHAIN_FILE=${TOOLCHAIN})
+else()
+  set(compiler -DCMAKE_CXX_COMPILER=${CXX_COMPILER})
+endif()
 step(configure ${CMAKE_COMMAND} -S ${CONSUMER_DIR} -B ${WORK_DIR}/build -G ${GENERATOR}
-     -DCMAKE_CXX_COMPILER=${CXX_COMPILER} -DCMAKE_BUILD_TYPE=Release
+     ${compiler} -DCMAKE_BUILD_TYPE=Release
      -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
      "-DHEADER_UNITS=${header_units}")
 step(build ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
+if(TOOLCHAIN)
+  if(NOT EXISTS ${WORK_DIR}/build/sweep_consumer)
+    message(FATAL_ERROR "package_consumer: the cross build made no sweep_consumer image")
+  endif()
+  message(STATUS "package_consumer: cross image built: ${WORK_DIR}/build/sweep_consumer")
+  return()
+endif()
 step(run ${WORK_DIR}/build/sweep_consumer)
 message(STATUS "${step_output}")
 # The installed command line reads its installed scenarios, not the source tree's: a

@@ -14,6 +14,11 @@ find_package(bodyschema 0.1 CONFIG REQUIRED COMPONENTS dsp hal app metrics)
 add_executable(sweep_consumer main.cpp)
 target_link_libraries(sweep_consumer PRIVATE bodyschema::app bodyschema::metrics)
 target_compile_options(sweep_consumer PRIVATE -Wall -Wextra -Werror)
+if(CMAKE_CROSSCOMPILING)
+  # A bare-metal link with newlib's stub system calls: the test builds the image, it
+  # does not run it (a board's startup and linker script are the firmware's own).
+  target_link_options(sweep_consumer PRIVATE --specs=nosys.specs)
+endif()
 
 # HEADER_UNITS (the package test): one source per installed header, each including only
 # that header, compiled against the installed targets.
