@@ -8,6 +8,12 @@ cd "$(dirname "$0")/.."
 tools/deps.sh build test sim can gpio kernel
 
 jobs=$(nproc 2>/dev/null || echo 2)
+# ctest shows a skipped test only as "Skipped"; each one prints "NAME: skipped: WHY",
+# and this repeats those lines after the stage, so that the run's log says why.
+say_skips() {
+  local log="$1/Testing/Temporary/LastTest.log"
+  [[ -f "$log" ]] && grep -aE '^[A-Za-z0-9_.]+: skipped: ' "$log" | sed 's/^/test.sh: /' || true
+}
 # Tests labelled known_gap assert an acceptance bar the project does not meet yet; they
 # are listed here, not run (run them with: ctest --preset host-release -L known_gap).
 echo "test.sh: not run (label known_gap, see docs/REPRODUCTION.md): paper_scenarios_ib (I-b accuracy bar), paper_scenarios_ii_bar (Experiment II partition within 8,000 / 2,000 steps on every seed), gpio_uml.spi_adc_exact_codes (every SPI code exact through the polled ADC model in user-mode Linux, docs/UML_KERNEL.md)"
@@ -28,6 +34,7 @@ fi
 cmake --preset host-debug >/dev/null
 cmake --build --preset host-debug -j "$jobs"
 ctest --preset host-debug "${exclude[@]}" "$@"
+say_skips build/host-debug
 # 2. The optimised build: the same unit tests again (vectorised paths) and the
 #    benchmark smoke run.
 cmake --preset host-release >/dev/null
@@ -45,6 +52,7 @@ if [[ -n "$kernel_pid" ]]; then
   [[ $kernel_rc -eq 0 ]] && echo "test.sh: GPIO test kernel ready $(( $(date +%s) - kernel_start ))s after it was started (in the background)"
 fi
 ctest --preset host-release "${exclude[@]}" "$@"
+say_skips build/host-release
 # 3. Cortex-M4: both boards build, the QEMU image tests (label target) pass, and the
 #    image's schema equals the host build's bit for bit on recorded streams. Skipped
 #    only when a label subset was asked for (the arguments are ctest's).
@@ -53,6 +61,7 @@ if [[ $# -eq 0 ]]; then
   cmake --preset arm-cortex-m4f >/dev/null
   cmake --build --preset arm-cortex-m4f -j "$jobs"
   ctest --preset arm-cortex-m4f
+  say_skips build/arm-cortex-m4f
   tools/arm/compare_host_target.sh
 else
   echo "test.sh: Cortex-M4 build and QEMU tests not run (a ctest label subset was given)"

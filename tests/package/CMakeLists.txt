@@ -6,7 +6,11 @@
 # Not in sanitizer builds: the installed libraries would need the consumer to link the
 # sanitizer runtimes too. There the tests are registered to say so and skip (exit 77).
 if(BODYSCHEMA_SANITIZE OR NOT BODYSCHEMA_INSTALL)
-  set(why "a sanitizer build (BODYSCHEMA_SANITIZE=${BODYSCHEMA_SANITIZE}) or no install rules (BODYSCHEMA_INSTALL=${BODYSCHEMA_INSTALL}): the package is tested in the release build")
+  if(BODYSCHEMA_SANITIZE)
+    set(why "a sanitizer build: the installed libraries would need the consumer to link the sanitizer runtimes; the release build tests the package")
+  else()
+    set(why "BODYSCHEMA_INSTALL is OFF: this build has no install rules")
+  endif()
   foreach(name package_consumer package_subdirectory)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E env sh -c "echo '${name}: skipped: ${why}'; exit 77")
     set_tests_properties(${name} PROPERTIES LABELS "package;integration" SKIP_RETURN_CODE 77)
