@@ -8,11 +8,13 @@ cd "$(dirname "$0")/.."
 tools/deps.sh build test sim can gpio kernel
 
 jobs=$(nproc 2>/dev/null || echo 2)
-# ctest shows a skipped test only as "Skipped"; each one prints "NAME: skipped: WHY",
-# and this repeats those lines after the stage, so that the run's log says why.
+# ctest shows a skipped test only as "Skipped" (and nothing when a stage fails first);
+# each skip prints why ("NAME: skipped: WHY", or "...SKIP: WHY" from the user-mode Linux
+# and fuzz scripts), and this repeats those lines after a stage that passed.
 say_skips() {
   local log="$1/Testing/Temporary/LastTest.log"
-  [[ -f "$log" ]] && grep -aE '^[A-Za-z0-9_.]+: skipped: ' "$log" | sed 's/^/test.sh: /' || true
+  [[ -f "$log" ]] && grep -aE '^[A-Za-z0-9_.-]+: skipped: |^([A-Za-z0-9_.-]+: )?SKIP: ' "$log" |
+    sort -u | sed 's/^/test.sh: /' || true
 }
 # Tests labelled known_gap assert an acceptance bar the project does not meet yet; they
 # are listed here, not run (run them with: ctest --preset host-release -L known_gap).

@@ -242,7 +242,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
     std::printf("\nmicroseconds per sample (ratio: batch / incremental)\n");
     std::printf("%-18s %12s %7s %12s %7s %12s %7s %12s %7s %12s %7s %12s\n", "configuration",
                 "paper", "ratio", "paper+cache", "ratio", "robust", "ratio", "robust s=4", "ratio",
-                "+confident", "ratio", "batch/10");
+                "paper+conf.", "ratio", "batch/10");
     for (const auto& [idx, batch] : batch_) {
       const Shape s = kShapes[idx];
       char label[64];

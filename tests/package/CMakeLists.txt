@@ -5,19 +5,11 @@
 # program built from it (label "package").
 # Not in sanitizer builds: the installed libraries would need the consumer to link the
 # sanitizer runtimes too. There the tests are registered to say so and skip (exit 77).
-if(BODYSCHEMA_SANITIZE OR NOT BODYSCHEMA_INSTALL)
-  if(BODYSCHEMA_SANITIZE)
-    set(why "a sanitizer build: the installed libraries would need the consumer to link the sanitizer runtimes; the release build tests the package")
-  else()
-    set(why "BODYSCHEMA_INSTALL is OFF: this build has no install rules")
-  endif()
-  foreach(name package_consumer package_subdirectory)
-    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E env sh -c "echo '${name}: skipped: ${why}'; exit 77")
-    set_tests_properties(${name} PROPERTIES LABELS "package;integration" SKIP_RETURN_CODE 77)
-  endforeach()
-  return()
-endif()
 if(CMAKE_CROSSCOMPILING)
+  if(NOT BODYSCHEMA_INSTALL)
+    message(STATUS "tests/package: package_consumer_cross not registered: BODYSCHEMA_INSTALL is OFF")
+    return()
+  endif()
   # The cross build's package: a firmware project of someone else's, configured with the
   # same toolchain file, builds the consumer image against it (not run: its startup and
   # linker script would be a board's).
@@ -35,6 +27,18 @@ if(CMAKE_CROSSCOMPILING)
                    -DGENERATOR=${CMAKE_GENERATOR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
   set_tests_properties(package_consumer_cross PROPERTIES LABELS "target;package" TIMEOUT 300)
+  return()
+endif()
+if(BODYSCHEMA_SANITIZE OR NOT BODYSCHEMA_INSTALL)
+  if(BODYSCHEMA_SANITIZE)
+    set(why "a sanitizer build: the installed libraries would need the consumer to link the sanitizer runtimes; the release build tests the package")
+  else()
+    set(why "BODYSCHEMA_INSTALL is OFF: this build has no install rules")
+  endif()
+  foreach(name package_consumer package_subdirectory)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E env sh -c "echo '${name}: skipped: ${why}'; exit 77")
+    set_tests_properties(${name} PROPERTIES LABELS "package;integration" SKIP_RETURN_CODE 77)
+  endforeach()
   return()
 endif()
 add_test(NAME package_consumer

@@ -28,11 +28,9 @@ list(LENGTH headers header_count)
 if(header_count LESS 20)
   message(FATAL_ERROR "package_consumer: only ${header_count} headers installed: ${headers}")
 endif()
-set(header_units "")
 foreach(h ${headers})
   string(MAKE_C_IDENTIFIER ${h} id)
   file(WRITE ${WORK_DIR}/headers/${id}.cpp "#include \"${h}\"\n")
-  list(APPEND header_units ${WORK_DIR}/headers/${id}.cpp)
 endforeach()
 # Only the prefix on the search path: nothing of the source or build tree is visible.
 # TOOLCHAIN (the cross build): the consumer is configured with the same toolchain file
@@ -45,17 +43,18 @@ endif()
 step(configure ${CMAKE_COMMAND} -S ${CONSUMER_DIR} -B ${WORK_DIR}/build -G ${GENERATOR}
      ${compiler} -DCMAKE_BUILD_TYPE=Release
      -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
-     "-DHEADER_UNITS=${header_units}")
+     -DHEADER_UNIT_DIR=${WORK_DIR}/headers -DHEADER_UNIT_COUNT=${header_count})
 step(build ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
 if(TOOLCHAIN)
   if(NOT EXISTS ${WORK_DIR}/build/sweep_consumer)
     message(FATAL_ERROR "package_consumer: the cross build made no sweep_consumer image")
   endif()
-  message(STATUS "package_consumer: cross image built: ${WORK_DIR}/build/sweep_consumer")
+  message(STATUS "package_consumer_cross: image built: ${WORK_DIR}/build/sweep_consumer, ${header_count} installed headers compiled one by one")
   return()
 endif()
 step(run ${WORK_DIR}/build/sweep_consumer)
 message(STATUS "${step_output}")
+message(STATUS "package_consumer: ${header_count} installed headers compiled one by one")
 # The installed command line reads its installed scenarios, not the source tree's: a
 # scenario that exists only in the prefix runs. (WITH_CLI: the build has the program.)
 if(NOT EXISTS ${prefix}/${DATADIR}/doc/bodyschema/LICENSE)

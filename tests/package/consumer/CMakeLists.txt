@@ -4,11 +4,13 @@
 cmake_minimum_required(VERSION 3.25)
 project(bodyschema_consumer LANGUAGES CXX)
 
-# A newer minor version is not this one (0.x: SameMinorVersion).
-find_package(bodyschema 0.2 CONFIG QUIET)
-if(bodyschema_FOUND)
-  message(FATAL_ERROR "find_package(bodyschema 0.2) accepted version ${bodyschema_VERSION}")
-endif()
+# Another minor version is not this one, older or newer (0.x: SameMinorVersion).
+foreach(other 0.2 0.0)
+  find_package(bodyschema ${other} CONFIG QUIET)
+  if(bodyschema_FOUND)
+    message(FATAL_ERROR "find_package(bodyschema ${other}) accepted version ${bodyschema_VERSION}")
+  endif()
+endforeach()
 find_package(bodyschema 0.1 CONFIG REQUIRED COMPONENTS dsp hal app metrics)
 
 add_executable(sweep_consumer main.cpp)
@@ -20,10 +22,15 @@ if(CMAKE_CROSSCOMPILING)
   target_link_options(sweep_consumer PRIVATE --specs=nosys.specs)
 endif()
 
-# HEADER_UNITS (the package test): one source per installed header, each including only
-# that header, compiled against the installed targets.
-if(HEADER_UNITS)
-  add_library(installed_headers OBJECT ${HEADER_UNITS})
+# HEADER_UNIT_DIR (the package test): one source per installed header, each including
+# only that header, compiled against the installed targets; HEADER_UNIT_COUNT of them.
+if(HEADER_UNIT_DIR)
+  file(GLOB header_units ${HEADER_UNIT_DIR}/*.cpp)
+  list(LENGTH header_units units)
+  if(NOT units EQUAL HEADER_UNIT_COUNT)
+    message(FATAL_ERROR "${units} header units in ${HEADER_UNIT_DIR}, expected ${HEADER_UNIT_COUNT}")
+  endif()
+  add_library(installed_headers OBJECT ${header_units})
   target_link_libraries(installed_headers PRIVATE bodyschema::app bodyschema::metrics)
   target_compile_options(installed_headers PRIVATE -Wall -Wextra -Werror)
   add_dependencies(sweep_consumer installed_headers)
