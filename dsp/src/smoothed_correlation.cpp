@@ -25,6 +25,7 @@ bool SmoothedCorrelation::init(std::size_t sensors, std::size_t max_lag, std::si
   half_ = half;
   max_lag_ = max_lag;
   lag_step_ = lag_step;
+  first_ = max_lag - half * lag_step;
   rate_ = rate;
   partner_reference_ = -1;
   return true;
@@ -34,10 +35,8 @@ void SmoothedCorrelation::prepare_partner(const PartnerWindow& partner) {
   if (partner.sensor == partner_sensor_ && partner.reference == partner_reference_) {
     return;
   }
-  // Point l is d = (l - k) s, R's index max_lag + d (= l at s = 1).
-  const std::size_t first = max_lag_ - half_ * lag_step_;
   for (std::size_t l = 0; l < lags_; ++l) {
-    const float inv = partner.inv_sd[first + l * lag_step_];
+    const float inv = partner.inv_sd[first_ + l * lag_step_];
     partner_sd_[l] = inv > 0.0f ? 1.0f / inv : 0.0f;
   }
   partner_sensor_ = partner.sensor;
@@ -53,8 +52,7 @@ float SmoothedCorrelation::update(std::size_t i, std::size_t j, std::span<const 
   const float sd_i = 1.0f / reference_inv;
   const float* points = r.data();
   if (lag_step_ > 1) {
-    const std::size_t first = max_lag_ - half_ * lag_step_;
-    for (std::size_t l = 0; l < lags_; ++l) gathered_[l] = r[first + l * lag_step_];
+    for (std::size_t l = 0; l < lags_; ++l) gathered_[l] = r[first_ + l * lag_step_];
     points = gathered_.data();
   }
   // A, B and the peak of A / B: detail::smoothed_scalar is the definition (the highest

@@ -5,6 +5,12 @@
 # program built from it (label "package").
 # Not in sanitizer builds: the installed libraries would need the consumer to link the
 # sanitizer runtimes too. There the tests are registered to say so and skip (exit 77).
+# consumer_test.cmake's arguments, host and cross alike.
+set(consumer_test_args
+    -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
+    -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DGENERATOR=${CMAKE_GENERATOR}
+    -DLIBDIR=${CMAKE_INSTALL_LIBDIR} -DBINDIR=${CMAKE_INSTALL_BINDIR}
+    -DDATADIR=${CMAKE_INSTALL_DATADIR} -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR})
 if(CMAKE_CROSSCOMPILING)
   if(NOT BODYSCHEMA_INSTALL)
     message(STATUS "tests/package: package_consumer_cross not registered: BODYSCHEMA_INSTALL is OFF")
@@ -14,17 +20,8 @@ if(CMAKE_CROSSCOMPILING)
   # same toolchain file, builds the consumer image against it (not run: its startup and
   # linker script would be a board's).
   add_test(NAME package_consumer_cross
-           COMMAND ${CMAKE_COMMAND}
-                   -DBUILD_DIR=${PROJECT_BINARY_DIR}
-                   -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
-                   -DBINDIR=${CMAKE_INSTALL_BINDIR}
-                   -DDATADIR=${CMAKE_INSTALL_DATADIR}
-                   -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR}
-                   -DWITH_CLI=OFF
+           COMMAND ${CMAKE_COMMAND} ${consumer_test_args} -DWITH_CLI=OFF
                    -DTOOLCHAIN=${CMAKE_TOOLCHAIN_FILE}
-                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
-                   -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-                   -DGENERATOR=${CMAKE_GENERATOR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
   set_tests_properties(package_consumer_cross PROPERTIES LABELS "target;package" TIMEOUT 300)
   return()
@@ -42,16 +39,7 @@ if(BODYSCHEMA_SANITIZE OR NOT BODYSCHEMA_INSTALL)
   return()
 endif()
 add_test(NAME package_consumer
-         COMMAND ${CMAKE_COMMAND}
-                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
-                 -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
-                 -DBINDIR=${CMAKE_INSTALL_BINDIR}
-                 -DDATADIR=${CMAKE_INSTALL_DATADIR}
-                 -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR}
-                 -DWITH_CLI=$<TARGET_EXISTS:bodyschema>
-                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
-                 -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-                 -DGENERATOR=${CMAKE_GENERATOR}
+         COMMAND ${CMAKE_COMMAND} ${consumer_test_args} -DWITH_CLI=$<TARGET_EXISTS:bodyschema>
                  -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
 set_tests_properties(package_consumer PROPERTIES LABELS "package;integration" TIMEOUT 300)

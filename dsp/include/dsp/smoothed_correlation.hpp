@@ -118,6 +118,7 @@ class SmoothedCorrelation {
   std::size_t half_ = 0;         // k: the point of d = 0
   std::size_t max_lag_ = 0;      // T: R's index of d = 0
   std::size_t lag_step_ = 1;     // s
+  std::size_t first_ = 0;        // T - k s: R's index of point 0 (point l is d = (l - k) s)
   float rate_ = 0.0f;
   std::size_t partner_sensor_ = 0;
   std::int64_t partner_reference_ = -1;
